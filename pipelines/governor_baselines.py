@@ -6,12 +6,16 @@ Np = 3, 32-facet polygons, margin 1e-2 of :class:`ftcbook.governor.GovernorConfi
 * the shared-face big-M MILP with PWL cost (:func:`ftcbook.governor_baselines.solve_milp`, HiGHS)
   in receding horizon over one turn of the circle (200 slow steps, the default of
   :func:`ftcbook.governor.run_governor`; ``pipelines/governor_run.py`` fixes no other length here);
+* the MILP-seeded dual (:func:`ftcbook.governor_baselines.solve_milp_dual`: the MILP plan as the
+  start of the governor's dual NLP) in receding horizon over the same turn;
 * SCIP on the exact nonconvex step (:func:`ftcbook.governor_baselines.solve_scip`) in receding
   horizon over the first ``--scip-steps`` steps;
 * the *same* step problems (state, targets, previous point) at the ``--spot`` MILP steps of
   largest cost (distinct cost values: the obstacles and the circle are centrally symmetric, so
   step k + 100 repeats step k) solved by SCIP (global reference optimum) and by the governor's
-  local dual NLP (:meth:`ftcbook.governor.Governor.solve_dual`), for a like-for-like comparison.
+  local dual NLP (:meth:`ftcbook.governor.Governor.solve_dual`, started from the targets as
+  the receding run would without a previous plan) and by the MILP-seeded dual, for a
+  like-for-like comparison.
 
 Outputs in ``--out``: ``baselines.json`` (costs, statuses, certificates, SCIP bounds and gaps --
 deterministic, an artifact) and ``baselines_timing.json`` (wall-clock solve times, a timing
@@ -34,6 +38,7 @@ from ftcbook.governor_baselines import (
     BaselineSolution,
     PWLCost,
     run_baseline,
+    solve_milp_dual,
     solve_scip,
 )
 from ftcbook.manifest import write_json, write_manifest
@@ -96,6 +101,11 @@ def main(argv: list[str] | None = None) -> Path:
                             "scip_time_limit": SCIP_TIME_LIMIT},
                  "milp": {"steps": milp_det, "stopped": milp.stopped}}
     timing: dict = {"milp": milp_tim}
+    seeded = run_baseline("milp_dual", args.steps, design, config,
+                          steps_per_turn=STEPS_PER_TURN, progress=True, pwl=pwl,
+                          time_limit=MILP_TIME_LIMIT)
+    out["milp_dual"], timing["milp_dual"] = run_record(seeded)
+    out["milp_dual"] = {"steps": out["milp_dual"], "stopped": seeded.stopped}
     if args.scip_steps:
         scip = run_baseline("scip", args.scip_steps, design, config,
                             steps_per_turn=STEPS_PER_TURN, progress=True,
@@ -116,6 +126,7 @@ def main(argv: list[str] | None = None) -> Path:
         p = s.problem
         sc = solve_scip(p, time_limit=SCIP_TIME_LIMIT)
         nlp = gov.solve_dual(p.x0, p.r_x, p.r_u, xi_prev=p.xi_prev, u_prev=p.u_prev)
+        md = solve_milp_dual(p, gov, pwl, MILP_TIME_LIMIT)
         sd, st = solution_record(sc)
         spots.append({"step": s.step, "milp_cost": s.solution.cost,
                       "milp_objective": s.solution.objective, "scip": sd,
@@ -123,14 +134,20 @@ def main(argv: list[str] | None = None) -> Path:
                                    "solver": nlp.solver},
                       "milp_over_scip": s.solution.cost / sc.cost if sc.success else None,
                       "nlp_over_scip": (nlp.cost / sc.cost
-                                        if sc.success and nlp.success else None)})
+                                        if sc.success and nlp.success else None),
+                      "milp_dual": {"status": md.status, "cost": md.cost, "solver": md.solver},
+                      "milp_dual_over_scip": (md.cost / sc.cost
+                                              if sc.success and md.success else None)})
         spot_tim.append({"step": s.step, "milp_time": s.solution.solve_time, "scip": st,
-                         "dual_nlp_time": nlp.solve_time})
+                         "dual_nlp_time": nlp.solve_time, "milp_dual_time": md.solve_time})
     out["spot"] = spots
     timing["spot"] = spot_tim
     times = np.array([t["solve_time"] for t in milp_tim])
     timing["milp_summary"] = {"mean": times.mean(), "median": float(np.median(times)),
                               "max": times.max(), "total": times.sum()}
+    times = np.array([t["solve_time"] for t in timing["milp_dual"]])
+    timing["milp_dual_summary"] = {"mean": times.mean(), "median": float(np.median(times)),
+                                   "max": times.max(), "total": times.sum()}
     args.out.mkdir(parents=True, exist_ok=True)
     art = write_json(args.out / "baselines.json", out)
     tim = write_json(args.out / "baselines_timing.json", timing)

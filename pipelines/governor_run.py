@@ -22,11 +22,15 @@ exact obstacles (:func:`ftcbook.governor.certify_run`).
 
 ``mpcc_scholtes`` and ``mpcc_snopt`` are the paper's own route (27): each LP (25) replaced by its
 KKT conditions, an MPCC on the same 32-gons, solved by Scholtes' relaxation under IPOPT and by
-SNOPT with exact complementarity (:mod:`ftcbook.mpcc`). They run over the first ``MPCC_STEPS``
-steps only (recorded in the settings): at several seconds per Scholtes step the full turn would
-take the pipeline far beyond its time budget, and the first 60 steps hold the two obstacle
-passages (steps 21-31 and 45-60, the hard steps near 50). ``timing_comparison`` gives the ratio
+SNOPT with exact complementarity (:mod:`ftcbook.mpcc`; Scholtes ends with the active-set polish
+when its last stage misses the tolerance), over the whole turn like the other methods (about
+1.7 s a Scholtes step: the longest part of this pipeline). ``timing_comparison`` gives the ratio
 of median solve times MPCC / dual over the same steps.
+
+``dual_rate_limited`` adds the input-rate bound ``|u_{l+1} - u_l| <= RATE_BOUND`` to (22b): the
+rate bound that the a priori curvature bound of Remark 6 would need. It tests whether limiting
+the input jumps shrinks the inter-sample deviation (it does not: the free response's curvature
+dominates) and what it costs in tracking.
 
 Outputs: ``runs.json`` (per-step records, summaries, fast-rate references for the FDI loop;
 deterministic) and ``timing.json`` (solve times: wall clock, recorded but not compared by
@@ -61,8 +65,11 @@ N_STEPS = STEPS_PER_TURN
 REMARK6_INFLATION = 0.05
 """Enlargement of ``dual_remark6`` (Remark 6): a few times the inter-sample deviations that the
 certificate measures where the ``dual`` run passes close to an obstacle (0.01-0.04)."""
-MPCC_STEPS = 60
-"""Steps of the two MPCC runs (the first of the turn; module docstring)."""
+MPCC_STEPS = N_STEPS
+"""Steps of the two MPCC runs (the whole turn)."""
+RATE_BOUND = 0.5
+"""Input-rate bound of ``dual_rate_limited``: almost three times the circle's own largest
+input change per slow step (0.18), so the ideal reference satisfies it."""
 MPCC_METHODS = ("mpcc_scholtes", "mpcc_snopt")
 REMARK6_FACTOR = 1.25
 """Enlargement of ``dual_remark6_max``: this factor times the largest deviation of ``dual``
@@ -139,6 +146,14 @@ def main(argv: list[str] | None = None) -> int:
                       "xbar": run.xbar, "ubar": run.ubar}
         timing[name] = {"solve_time": t, "per_step": [r.solve_time for r in run.records]}
 
+    run = run_governor("dual", N_STEPS, design, GovernorConfig(du_bound=RATE_BOUND),
+                       STEPS_PER_TURN, progress=True)
+    s, t = summary(run)
+    runs["dual_rate_limited"] = {"method": "dual", "summary": s,
+                                 "records": [record(r) for r in run.records],
+                                 "xbar": run.xbar, "ubar": run.ubar}
+    timing["dual_rate_limited"] = {"solve_time": t, "per_step": [r.solve_time for r in run.records]}
+
     for name in MPCC_METHODS:
         run = run_governor(name, MPCC_STEPS, design, GovernorConfig(), STEPS_PER_TURN,
                            progress=True)
@@ -167,15 +182,16 @@ def main(argv: list[str] | None = None) -> int:
                      "n_directions": GovernorConfig().n_directions,
                      "remark6_inflation": REMARK6_INFLATION,
                      "remark6_max_inflation": delta_max, "remark6_factor": REMARK6_FACTOR,
-                     "mpcc_steps": MPCC_STEPS,
-                     "mpcc_steps_reason": "MPCC runs over the first steps only (time budget); "
-                                          "they include both obstacle passages (21-31, 45-60)",
+                     "mpcc_steps": MPCC_STEPS, "rate_bound": RATE_BOUND,
                      "mpcc_sigma": [cfg.mpcc_sigma0, cfg.mpcc_shrink, cfg.mpcc_sigma_min],
                      "mpcc_tol": cfg.mpcc_tol},
         "ideal_reference": ideal,
         "curvature_bound_a_priori": {
             "box": curvature_bound(design, model),
-            "du_bound_1": curvature_bound(design, model, du_bound=1.0)},
+            "du_bound_1": curvature_bound(design, model, du_bound=1.0),
+            "rate_bound": curvature_bound(design, model, du_bound=RATE_BOUND),
+            "rate_bound_no_state": curvature_bound(design, model, x_bound=1e-12,
+                                                   du_bound=RATE_BOUND)},
         "runs": runs,
         "mpcc_cost_comparison": {k: {"total_cost": v["total_cost"],
                                      "dual_total_cost_same_steps": v["dual_total_cost_same_steps"]}

@@ -21,6 +21,7 @@ from ftcbook.governor_baselines import (
     min_gauge_on_segment,
     run_baseline,
     solve_milp,
+    solve_milp_dual,
     solve_scip,
     solve_step,
     step_problem,
@@ -112,6 +113,27 @@ def test_scip_not_worse_than_milp(design):
     assert s.dual_bound <= s.cost + 1e-5
     assert s.min_lambda >= p.level - 1e-5
     assert s.bounds_violation <= 1e-5
+
+
+def test_milp_seeded_dual_between_scip_and_milp(design):
+    """The dual NLP started from the MILP plan keeps exact exclusion and lands between the
+    global optimum (SCIP) and the conservative MILP."""
+    p = toy(design, Np=2, sensors=(0, 1, 2))
+    gov = Governor(design, GovernorConfig(Np=2))
+    m = solve_milp(p)
+    md = solve_milp_dual(p, gov)
+    s = solve_scip(p, time_limit=30.0)
+    assert md.success and md.solver in ("highs+ipopt", "highs")
+    assert s.cost - 1e-5 <= md.cost <= m.cost + 1e-9
+    assert md.min_lambda >= p.level - 1e-6
+    assert md.solve_time >= m.solve_time * 0.5
+    for a, b in p.segments():
+        for i, P in enumerate(p.obstacles):
+            xi = p.mapped(md.U)
+            pa = p.xi_prev[i] if a < 0 else xi[a, i]
+            assert lp25(P, pa, xi[b, i]) >= p.level - 1e-6
+    with pytest.raises(ValueError, match="needs the governor"):
+        solve_step("milp_dual", p)
 
 
 def _vertices(P: Polytope) -> np.ndarray:

@@ -375,3 +375,24 @@ def test_add_complementarity_validation():
     with pytest.raises(ValueError, match="MathematicalProgram"):
         MPCC(prog="not a program")
     assert mp.num_pairs == 0
+
+
+@pytest.mark.parametrize("name", ["jr2", "bard1", "gauvin"])
+def test_polish_rescues_a_coarse_relaxation(name):
+    """Stopped at sigma = 1e-2 the relaxed point misses the tolerance; the active-set polish
+    (one NLP with the smaller member of each pair fixed to zero) lands on the known optimum."""
+    build, x0, optimum = PROBLEMS[name]
+    coarse = {"sigma0": 1e-2, "sigma_min": 1e-2}
+    with pytest.raises(MPCCSolveError, match="complementarity check failed"):
+        solve_scholtes(build(), x0, polish=False, **coarse)
+    result = solve_scholtes(build(), x0, **coarse)
+    assert result.polished
+    assert result.statuses[-1].startswith("polish: kSolutionFound")
+    assert result.objective == pytest.approx(optimum, abs=OBJ_TOL)
+    assert result.complementarity_residual < 1e-9
+
+
+def test_polish_is_not_used_when_the_relaxation_suffices():
+    build, x0, optimum = PROBLEMS["jr1"]
+    result = solve_scholtes(build(), x0)
+    assert not result.polished and not any(s.startswith("polish") for s in result.statuses)

@@ -60,6 +60,11 @@ point, targets ``r_{k+1..k+Np}`` and
 true cost (22a) of the solved plan (:meth:`ftcbook.governor.Governor.cost`), the shifted previous
 plan on a failed solve (``'fallback_shifted'``), stop when none is left (``'infeasible'``), and
 :func:`ftcbook.governor.certify_run` against the exact obstacles at the end.
+
+**MILP-seeded dual** (``'milp_dual'``, :func:`solve_milp_dual`): the MILP's plan as the start of
+the governor's local dual NLP. The MILP picks the side of every obstacle globally (for its
+conservative facet choice); the NLP then drops the facet restriction and the PWL cost error. The
+NLP's plan is kept only when IPOPT succeeds and it costs no more than the MILP's.
 """
 
 from __future__ import annotations
@@ -87,7 +92,7 @@ from ftcbook.governor import (
 )
 from ftcbook.set_membership_fdi import FDIDesign, paper_design
 
-BASELINES = ("milp", "scip")
+BASELINES = ("milp", "scip", "milp_dual")
 """Solvers of :func:`solve_step` / :func:`run_baseline`."""
 SOLUTION_STATUSES = ("optimal", "time_limit", "no_solution", "infeasible")
 """Statuses of :class:`BaselineSolution`: proven optimal (up to the relative gap); stopped at the
@@ -747,12 +752,40 @@ def _offer_start(mdl, p: StepProblem, U0: NDArray, U: list, X: list, XI: dict,
     return bool(mdl.addSol(sol))
 
 
-def solve_step(method: str, problem: StepProblem, **options) -> BaselineSolution:
-    """Dispatch to :func:`solve_milp` (``'milp'``) or :func:`solve_scip` (``'scip'``)."""
+def solve_milp_dual(problem: StepProblem, governor: Governor, pwl: PWLCost | None = None,
+                    time_limit: float = 60.0) -> BaselineSolution:
+    """The MILP step (:func:`solve_milp`), then the dual NLP (:meth:`Governor.solve_dual`)
+    started from its plan; the NLP's plan replaces the MILP's when IPOPT succeeds at no higher
+    true cost (22a). ``solve_time`` is the sum of both; ``solver`` says which plan was kept."""
+    t0 = time.perf_counter()
+    sol = solve_milp(problem, pwl, time_limit)
+    if not sol.success:
+        return sol
+    p = problem
+    nlp = governor.solve_dual(p.x0, p.r_x, p.r_u, U_warm=sol.U, xi_prev=p.xi_prev,
+                              u_prev=p.u_prev)
+    if nlp.status == "optimal" and nlp.cost <= sol.cost:
+        return _finish(p, sol.status, nlp.U, nlp.cost, sol.primal_bound, sol.dual_bound,
+                       sol.gap, t0, "highs+ipopt",
+                       f"MILP {sol.cost:.6g} -> dual NLP {nlp.cost:.6g}", sol.size or {})
+    return BaselineSolution(**{**sol.__dict__, "solve_time": time.perf_counter() - t0,
+                               "solver": "highs",
+                               "detail": f"{sol.detail}; dual NLP not kept ({nlp.status}, "
+                                         f"cost {nlp.cost:.6g})"})
+
+
+def solve_step(method: str, problem: StepProblem, governor: Governor | None = None,
+               **options) -> BaselineSolution:
+    """Dispatch to :func:`solve_milp` (``'milp'``), :func:`solve_scip` (``'scip'``) or
+    :func:`solve_milp_dual` (``'milp_dual'``, which needs ``governor``)."""
     if method == "milp":
         return solve_milp(problem, **options)
     if method == "scip":
         return solve_scip(problem, **options)
+    if method == "milp_dual":
+        if governor is None:
+            raise ValueError("method 'milp_dual' needs the governor whose dual NLP it runs")
+        return solve_milp_dual(problem, governor, **options)
     raise ValueError(f"method must be one of {BASELINES}; got {method!r}")
 
 
@@ -798,13 +831,13 @@ def run_baseline(method: str, n_steps: int, design: FDIDesign | None = None,
 
     Parameters
     ----------
-    method : {'milp', 'scip'}
+    method : {'milp', 'scip', 'milp_dual'}
     n_steps : int
         Slow steps.
     design : FDIDesign, optional
         Default :func:`ftcbook.set_membership_fdi.paper_design`.
     config : GovernorConfig, optional
-        Model, polygons, bounds, weights, margin (``nlp_solver`` etc. unused).
+        Model, polygons, bounds, weights, margin (``nlp_solver`` is used by ``'milp_dual'``).
     steps_per_turn, radius, x0
         As in :func:`ftcbook.governor.run_governor`.
     progress : bool
@@ -840,7 +873,7 @@ def run_baseline(method: str, n_steps: int, design: FDIDesign | None = None,
         it = tqdm(it, desc=f"governor baseline {method}")
     for k in it:
         prob = step_problem(gov, x, R[k + 1:k + 1 + c.Np], Ur[k:k + c.Np], xi_prev, u_prev)
-        sol = solve_step(method, prob, **options)
+        sol = solve_step(method, prob, gov, **options)
         if sol.success:
             u, status, last_plan, age, cost = sol.U[0], sol.status, sol.U, 0, sol.cost
         elif last_plan is not None and age + 1 < c.Np:

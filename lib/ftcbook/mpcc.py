@@ -111,6 +111,8 @@ class MPCCResult:
         Seconds spent, model building included.
     method : str
         ``"scholtes"``, ``"penalty"`` or ``"snopt_lcc"``.
+    polished : bool
+        Whether the point comes from the active-set polish of :func:`solve_scholtes`.
     """
 
     x: NDArray[np.float64]
@@ -124,6 +126,7 @@ class MPCCResult:
     wall_time: float
     method: str
     _index: dict[int, int] = field(repr=False, compare=False)
+    polished: bool = False
 
     def value(self, v: Variable | ArrayLike) -> float | NDArray[np.float64]:
         """Value of a decision variable (or an array of them) of ``problem.prog`` at ``x``.
@@ -365,7 +368,7 @@ def _add_pair_bounds(prog: MathematicalProgram, problem: MPCC) -> None:
 
 def _finish(problem: MPCC, method: str, x: NDArray[np.float64], *, sigma: float, penalty: float,
             statuses: list[str], t0: float, complementarity_tol: float,
-            feasibility_tol: float, parameter: float) -> MPCCResult:
+            feasibility_tol: float, parameter: float, polished: bool = False) -> MPCCResult:
     """Check the final point against the original MPCC and package it."""
     residual = problem.complementarity_residual(x)
     violation = problem.constraint_violation(x)
@@ -383,6 +386,7 @@ def _finish(problem: MPCC, method: str, x: NDArray[np.float64], *, sigma: float,
         complementarity_residual=residual, constraint_violation=violation,
         iterations=len(statuses), statuses=tuple(statuses),
         wall_time=time.perf_counter() - t0, method=method, _index=problem._index(),
+        polished=polished,
     )
 
 
@@ -399,12 +403,30 @@ def scholtes_program(problem: MPCC, sigma: float) -> MathematicalProgram:
     return prog
 
 
+def polish_program(problem: MPCC, x: ArrayLike) -> MathematicalProgram:
+    """The tightened NLP at ``x``: clone of ``problem.prog`` with ``G >= 0``, ``H >= 0`` and, in
+    every pair, the member that is smaller at ``x`` fixed to zero.
+
+    Its feasible points are feasible for the MPCC (one branch of each pair), so a solution is an
+    exactly complementary local point; near a relaxed solution whose pairs are not both nearly
+    zero it is the branch the relaxation converges to (the TNLP of Scheel and Scholtes, 2000).
+    """
+    x = problem.check_x(x)
+    G, H = problem.evaluate_pairs(x)
+    prog = problem.prog.Clone()
+    _add_pair_bounds(prog, problem)
+    for (g, h, name), gi, hi in zip(problem.pairs, G, H, strict=True):
+        fixed, label = (g, "G") if gi <= hi else (h, "H")
+        prog.AddConstraint(fixed == 0).evaluator().set_description(f"{name}.{label}==0")
+    return prog
+
+
 def solve_scholtes(problem: MPCC, x0: ArrayLike, sigma0: float = 1.0, shrink: float = 0.1,
                    sigma_min: float = 1e-9, solver: str = "ipopt", *,
                    complementarity_tol: float = 1e-6, feasibility_tol: float = 1e-6,
-                   max_retries: int = 2,
+                   max_retries: int = 2, polish: bool = True,
                    solver_options: SolverOptions | None = None) -> MPCCResult:
-    """Scholtes' relaxation with sigma-continuation.
+    """Scholtes' relaxation with sigma-continuation, and an active-set polish.
 
     Solves ``min f(x)`` s.t. the smooth constraints, ``G >= 0``, ``H >= 0``, ``G_i H_i <= sigma``
     for ``sigma = sigma0, sigma0*shrink, ...`` down to ``sigma_min``, each NLP warm-started from
@@ -415,7 +437,10 @@ def solve_scholtes(problem: MPCC, x0: ArrayLike, sigma0: float = 1.0, shrink: fl
     further would not move it. Otherwise the schedule runs to ``sigma_min``, whose solution must
     pass the acceptance tests (at an active product the objective error is ``O(sigma)``). If a
     stage after the first fails, sigma is moved back halfway (geometrically) towards the last
-    successful value, at most ``max_retries`` times in a row.
+    successful value, at most ``max_retries`` times in a row. If the last stage's point still
+    misses ``complementarity_tol`` (at ``sigma_min`` a pair can keep ``min(G, H)`` near
+    ``sigma / max(G, H)``), ``polish`` solves :func:`polish_program` from it once and keeps the
+    answer if that NLP succeeds with a smaller residual.
 
     Parameters
     ----------
@@ -432,6 +457,8 @@ def solve_scholtes(problem: MPCC, x0: ArrayLike, sigma0: float = 1.0, shrink: fl
         the smooth constraints.
     max_retries : int
         Consecutive retries of a failed stage with a larger sigma.
+    polish : bool
+        Try the active-set polish when the last stage misses ``complementarity_tol``.
     solver_options : SolverOptions, optional
         Passed to every solve, over our defaults (IPOPT ``bound_relax_factor = 0``; SNOPT
         ``Major feasibility tolerance = 1e-9``).
@@ -491,9 +518,18 @@ def solve_scholtes(problem: MPCC, x0: ArrayLike, sigma0: float = 1.0, shrink: fl
         sigma *= shrink
         if sigma <= sigma_min * (1.0 + 1e-6):        # no extra stage for a rounding residue
             sigma = sigma_min
+    polished = False
+    residual = problem.complementarity_residual(x)
+    if polish and residual > complementarity_tol:
+        result = nlp.Solve(polish_program(problem, x), x, opts)
+        statuses.append(f"polish: {_status(result)}")
+        if result.is_success():
+            xp = np.asarray(result.get_x_val(), dtype=float)[:n]
+            if problem.complementarity_residual(xp) < residual:
+                x, polished = xp, True
     return _finish(problem, "scholtes", x, sigma=sigma, penalty=math.nan, statuses=statuses,
                    t0=t0, complementarity_tol=complementarity_tol,
-                   feasibility_tol=feasibility_tol, parameter=sigma)
+                   feasibility_tol=feasibility_tol, parameter=sigma, polished=polished)
 
 
 # -- exact penalty ----------------------------------------------------------------------------

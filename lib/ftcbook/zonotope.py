@@ -28,6 +28,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 
+from ftcbook.checks import as_batch
+
 if TYPE_CHECKING:  # pragma: no cover
     from pydrake.geometry.optimization import HPolyhedron
 
@@ -257,13 +259,7 @@ class Zonotope:
         -------
         float or ndarray, shape (B,)
         """
-        D = np.asarray(directions, dtype=float)
-        single = D.ndim == 1
-        D2 = D[None, :] if single else D
-        if D2.ndim != 2 or D2.shape[1] != self.dim:
-            raise ValueError(f"directions must have shape ({self.dim},) or (B, {self.dim}); "
-                             f"got {D.shape}")
-        _finite(D2, "directions")
+        D2, single = as_batch(directions, self.dim, "directions")
         h = D2 @ self._c + np.abs(D2 @ self._G).sum(axis=1)
         return float(h[0]) if single else h
 
@@ -417,13 +413,7 @@ class Zonotope:
         -------
         bool or ndarray of bool, shape (B,)
         """
-        P = np.asarray(points, dtype=float)
-        single = P.ndim == 1
-        P2 = P[None, :] if single else P
-        if P2.ndim != 2 or P2.shape[1] != self.dim:
-            raise ValueError(f"points must have shape ({self.dim},) or (B, {self.dim}); "
-                             f"got {P.shape}")
-        _finite(P2, "points")
+        P2, single = as_batch(points, self.dim, "points")
         if tol < 0:
             raise ValueError(f"tol must be >= 0; got {tol}")
         if method not in ("auto", "halfspaces", "lp"):
