@@ -130,8 +130,14 @@ claim("the ideal circle needs governing", "Sec. 4, Fig. 3", "implied",
 # - **MPCC** (27), the paper's route: each inner LP replaced by its KKT system (306
 #   complementarity pairs a step), solved through the `ftcbook.mpcc` layer (checked on eight
 #   MacMPEC problems) by the Scholtes relaxation under IPOPT and by SNOPT with Drake's native
-#   complementarity constraint (IPOPT refuses that constraint). Both run on the first 60 steps,
-#   which contain both passages near the obstacles; every plan is re-checked by the LP (25).
+#   complementarity constraint (IPOPT refuses that constraint). Both run over the whole turn;
+#   every plan is re-checked by the LP (25). When the last relaxed NLP leaves a complementarity
+#   residual above the tolerance, one more NLP with the smaller member of every pair fixed at
+#   zero (the tightened NLP of Scheel and Scholtes) *polishes* it to an exactly complementary
+#   point.
+# - **MILP-seeded dual** (baseline): the MILP's plan as the start of the dual NLP. The MILP
+#   chooses every obstacle's side globally (for its conservative facet choice), the NLP then
+#   frees the separating direction and removes the cost approximation.
 #
 # Whatever produced a step, a **certificate** independent of the solvers checks it against the
 # *exact* obstacles (about 1400 facets each): the fast-rate reference outputs between the slow
@@ -144,6 +150,8 @@ rows = ["| method | steps | certified | corner cuts | failures | total cost | so
 for key, label in (("pointwise", "point-wise"), ("dual", "dual"),
                    ("dual_remark6", "dual, obstacles enlarged by 0.05 (Remark 6)"),
                    ("dual_remark6_max", "dual, enlarged by the measured deviation (Remark 6)"),
+                   ("dual_rate_limited",
+                    f"dual with the rate bound \\|Δū\\| ≤ {runs['settings']['rate_bound']}"),
                    ("mpcc_scholtes", "MPCC (27), Scholtes relaxation, IPOPT"),
                    ("mpcc_snopt", "MPCC (27), SNOPT native complementarity")):
     s = runs["runs"][key]["summary"]
@@ -151,13 +159,14 @@ for key, label in (("pointwise", "point-wise"), ("dual", "dual"),
     rows.append(f"| {label} | {s['steps']} | {s['certified_steps']} | {s['corner_cuts']} | "
                 f"{s['failures']} | {s['total_cost']:.4g} | {1e3 * np.median(t):.1f} / "
                 f"{1e3 * np.percentile(t, 95):.1f} / {1e3 * t.max():.0f} ms |")
-milp = base["milp"]["steps"]
-t = np.array([st["solve_time"] for st in base_t["milp"]])
-rows.append(f"| big-M MILP (HiGHS) | {len(milp)} | {sum(st['certified'] for st in milp)} | "
-            f"{sum(st['corner_cut'] for st in milp)} | "
-            f"{sum(st['status'] != 'optimal' for st in milp)} | "
-            f"{sum(st['cost'] for st in milp):.4g} | {1e3 * np.median(t):.1f} / "
-            f"{1e3 * np.percentile(t, 95):.1f} / {1e3 * t.max():.0f} ms |")
+for key, label in (("milp", "big-M MILP (HiGHS)"), ("milp_dual", "MILP-seeded dual")):
+    steps = base[key]["steps"]
+    t = np.array([st["solve_time"] for st in base_t[key]])
+    rows.append(f"| {label} | {len(steps)} | {sum(st['certified'] for st in steps)} | "
+                f"{sum(st['corner_cut'] for st in steps)} | "
+                f"{sum(st['status'] != 'optimal' for st in steps)} | "
+                f"{sum(st['cost'] for st in steps):.4g} | {1e3 * np.median(t):.1f} / "
+                f"{1e3 * np.percentile(t, 95):.1f} / {1e3 * t.max():.0f} ms |")
 display(Markdown("\n".join(rows)))
 pw, du = runs["runs"]["pointwise"]["summary"], runs["runs"]["dual"]["summary"]
 r6 = runs["runs"]["dual_remark6_max"]["summary"]
@@ -172,6 +181,10 @@ print(f"first {sub} steps: median time / dual's — Scholtes {speed['mpcc_scholt
       f"{speed['mpcc_snopt']:.2f}x; total cost dual {cost_dual:.2f}, Scholtes "
       f"{cost_mpcc['mpcc_scholtes']:.2f}, SNOPT {cost_mpcc['mpcc_snopt']:.2f}")
 assert speed["mpcc_scholtes"] > 5
+sch = runs["runs"]["mpcc_scholtes"]
+n_pol = sum(r["polished"] for r in sch["records"])
+print(f"Scholtes steps finished by the active-set polish: {n_pol} of {sub}; fallbacks "
+      f"{sch['summary']['failures']} {sch['summary']['statuses']}")
 claim("dual reformulation at least 5x faster than the MPCC route", "our target", "—",
       f"Scholtes/IPOPT {speed['mpcc_scholtes']:.0f}x slower than the dual; SNOPT-LCC "
       f"{speed['mpcc_snopt']:.2f}x (as fast, but stops at worse local points)",
@@ -188,13 +201,19 @@ claim("enlarging by the deviation certifies (Remark 6)", "Remark 6", "suggested"
 
 # %% [markdown]
 # Point-wise exclusion is cheap and cuts corners; segment exclusion through the dual removes
-# every *straight* corner cut — the four steps it leaves uncertified are the curvature of
+# every *straight* corner cut — the steps it leaves uncertified are the curvature of
 # Remark 6: with $N = \tau$ the fast inter-samples do not lie on the slow segments, and near the
 # obstacles a deviation of a few hundredths is enough. A small enlargement (0.05) does not help —
 # the new plans switch inputs harder and deviate more. Enlarging by the largest measured
 # deviation certifies every step, but with a horizon of three slow steps the governor then stalls
-# behind the enlarged obstacles and its cost explodes: the enlargement needs a bound on the input
-# rate to be both safe and useful, which the paper does not give.
+# behind the enlarged obstacles and its cost explodes.
+#
+# Would a bound on the input rate make the enlargement both safe and cheap? The a priori bound
+# (the largest deviation over the admissible box, attained at a vertex) answers no: the
+# deviation is linear in $(\bar x_\ell, \bar u_\ell, \bar u_{\ell+1}-\bar u_\ell)$, the state
+# part contributes nothing for this example, and the held input's own part keeps the bound far
+# above the obstacles' size whatever the rate bound. Run with the rate bound, the governor also
+# loses what it had: it cannot swerve in time and stalls near the obstacles.
 #
 # ## 4. Where the points go (cf. figs 3 and 4)
 #
@@ -255,6 +274,22 @@ amb = {}
 for key in ("pointwise", "dual"):
     xb, ub = (np.array(runs["runs"][key][n]) for n in ("xbar", "ubar"))
     amb[key] = int(np.sum(fdi.separation_margins(design, xb, ub)[ex.TAU:] <= 0))
+cb = {k: np.asarray(v) for k, v in runs["curvature_bound_a_priori"].items()}
+rl = runs["runs"]["dual_rate_limited"]["summary"]
+print(f"a priori deviation bound per sensor: input box {np.round(cb['box'], 2)}; with "
+      f"|Δu| ≤ {runs['settings']['rate_bound']}: {np.round(cb['rate_bound'], 2)} (state part "
+      f"removed: {np.round(cb['rate_bound_no_state'], 2)}); measured in the dual run ≤ "
+      f"{du['max_deviation']:.2f}")
+print(f"rate-limited dual: certified {rl['certified_steps']}/{rl['steps']}, cost "
+      f"{rl['total_cost']:.4g} (dual {du['total_cost']:.4g}), largest deviation "
+      f"{rl['max_deviation']:.2f}")
+assert np.allclose(cb["rate_bound"], cb["rate_bound_no_state"])
+assert cb["rate_bound"].min() > 2 * du["max_deviation"]
+claim("a rate bound makes the enlargement useful", "Remark 6 (our question)", "—",
+      f"a priori bound ≥ {cb['rate_bound'].min():.2f} with |Δu| ≤ "
+      f"{runs['settings']['rate_bound']}; rate-limited dual costs {rl['total_cost']:.3g} vs "
+      f"{du['total_cost']:.3g}, {rl['certified_steps']}/{rl['steps']} certified",
+      "does not hold" if rl["total_cost"] > du["total_cost"] else "holds")
 print(f"fast instants where (17) fails, i.e. a lost sensor could go unnoticed: point-wise "
       f"{amb['pointwise']}, dual {amb['dual']} (ideal circle: {ideal['violating_instants']})")
 assert amb["dual"] < amb["pointwise"] < ideal["violating_instants"] * 3
@@ -298,30 +333,39 @@ claim("the governed reference makes FDI exact", "Sec. 3", "at every fast sample"
 #
 # SCIP solves the exact nonconvex step (quadratic cost, segment exclusion written exactly in its
 # polar form) to global optimality; we compare with the MILP (conservative: one shared facet per
-# segment) and the dual NLP (local) on the costliest steps of the turn.
+# segment), the dual NLP (local, started from the targets) and the MILP-seeded dual on the
+# costliest steps of the turn.
 
 # %%
-rows = ["| step | SCIP cost | SCIP status (gap) | dual NLP / SCIP | MILP / SCIP | SCIP time |",
-        "|---|---|---|---|---|---|"]
+rows = ["| step | SCIP cost | SCIP status (gap) | dual NLP / SCIP | MILP / SCIP | "
+        "MILP-seeded dual / SCIP | SCIP time | MILP-seeded dual time |",
+        "|---|---|---|---|---|---|---|---|"]
 for sp, tm in zip(base["spot"], base_t["spot"], strict=True):
     sc = sp["scip"]
     rows.append(f"| {sp['step']} | {sc['cost']:.5f} | {sc['status']} ({sc['gap']:.1e}) | "
                 f"{sp['nlp_over_scip']:.4f} | {sp['milp_over_scip']:.4f} | "
-                f"{tm['scip']['solve_time']:.1f} s |")
+                f"{sp['milp_dual_over_scip']:.4f} | {tm['scip']['solve_time']:.1f} s | "
+                f"{1e3 * tm['milp_dual_time']:.0f} ms |")
 display(Markdown("\n".join(rows)))
 gaps_nlp = [sp["nlp_over_scip"] - 1 for sp in base["spot"]]
 gaps_milp = [sp["milp_over_scip"] - 1 for sp in base["spot"]]
-assert all(g > -1e-3 for g in gaps_nlp + gaps_milp)   # SCIP is the best, up to its gap
+gaps_seed = [sp["milp_dual_over_scip"] - 1 for sp in base["spot"]]
+assert all(g > -1e-3 for g in gaps_nlp + gaps_milp + gaps_seed)   # SCIP is best, up to its gap
+assert all(gs <= gm + 1e-9 for gs, gm in zip(gaps_seed, gaps_milp, strict=True))
 claim("dual reformulation within 1 % of the global optimum", "our target", "—",
-      f"worst {100 * max(gaps_nlp):.1f} % above SCIP on {len(gaps_nlp)} hard steps",
-      "met" if max(gaps_nlp) <= 0.01 else "not met")
+      f"dual alone: worst {100 * max(gaps_nlp):.1f} % above SCIP on {len(gaps_nlp)} hard steps; "
+      f"seeded by the MILP: worst {100 * max(gaps_seed):.2f} %",
+      ("met" if max(gaps_nlp) <= 0.01 else "not met by the dual alone")
+      + ("; met when MILP-seeded" if max(gaps_seed) <= 0.01 else "; not met when seeded"))
 claim("big-M shared-face MILP is conservative", "our baseline", "—",
       f"up to {100 * max(gaps_milp):.1f} % above SCIP", "holds")
 
 # %% [markdown]
-# The local dual NLP can land on the global optimum or well above it, depending on the step;
-# the shared-face MILP pays for its conservatism where the best segment passes a corner. Neither
-# is uniformly closer to SCIP, which is why a global reference on hard steps is worth its time.
+# The local dual NLP can land on the global optimum or well above it, depending on the step and
+# its start; the shared-face MILP pays for its conservatism where the best segment passes a
+# corner. Neither is uniformly closer to SCIP. Together they are: the MILP picks the side of each
+# obstacle, the dual NLP then polishes within that side, and the pair is never worse than the
+# MILP. Over the whole turn (table of section 3) it costs the sum of the two solve times.
 #
 # ## Claims checked
 
@@ -340,6 +384,11 @@ assert len(claims) >= 7
 # - The curvature of Remark 6 measured: it is what remains after segment exclusion, and the
 #   paper's enlargement cures it only at a large cost without an input-rate bound.
 #
-# Still open (issue tracker): the MPCC runs cover 60 of the 200 steps (Scholtes needs 1.7 s a
-# step), six Scholtes steps fell back because the final complementarity residual missed its
-# 1e-6 tolerance by a hair, and a rate-limited Remark 6 design is still to be done.
+# - The paper's MPCC route over the whole turn by two methods, and the active-set polish that
+#   turns a Scholtes point short of its tolerance into an exactly complementary one.
+# - A MILP-seeded dual that reaches the global optimum on the hard steps at MILP-plus-NLP speed.
+#
+# Left open: a Remark 6 design that is certified without the straight-line assumption *and*
+# tracks as well as the dual. Neither enlargement nor an input-rate bound gives it here; the
+# exact alternative would exclude the fast inter-samples themselves, which are linear in the
+# governor's variables (19).

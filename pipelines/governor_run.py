@@ -80,7 +80,8 @@ behind the enlarged obstacles -- recorded as a finding."""
 def record(r) -> dict:
     c = r.certificate
     out = {"step": r.step, "reference": r.reference, "x": r.x, "u": r.u, "cost": r.cost,
-           "status": r.status, "solver": r.solver, "certified": r.certified}
+           "status": r.status, "solver": r.solver, "certified": r.certified,
+           "polished": r.detail.startswith("polish:")}
     if c is not None:
         out.update({"corner_cut": c.corner_cut, "fast_margin": c.fast_margin,
                     "dense_margin": c.dense_margin, "lp_lambda": c.lp_lambda,

@@ -212,3 +212,23 @@ def test_previous_point_inside_is_infeasible(design):
                     xi_prev=np.zeros((1, 2)))
     assert solve_milp(q).status == "infeasible"
     assert solve_scip(q, time_limit=10.0).status == "infeasible"
+
+
+def test_milp_seeded_dual_runs_alone_without_a_milp_plan(design, monkeypatch):
+    """Where the conservative MILP has no plan, the dual NLP's own plan is used (or the MILP's
+    status is passed on when that fails too)."""
+    import ftcbook.governor_baselines as gb
+
+    p = toy(design, Np=2, sensors=(0, 1, 2))
+    gov = Governor(design, GovernorConfig(Np=2))
+    real = solve_milp(p)
+    none = gb.BaselineSolution(**{**real.__dict__, "status": "infeasible", "U": None, "X": None})
+    monkeypatch.setattr(gb, "solve_milp", lambda *a, **k: none)
+    md = solve_milp_dual(p, gov)
+    alone = gov.solve_dual(p.x0, p.r_x, p.r_u, xi_prev=p.xi_prev, u_prev=p.u_prev)
+    assert md.solver == "ipopt" and md.success
+    assert md.cost == pytest.approx(alone.cost, rel=1e-9)
+    monkeypatch.setattr(Governor, "solve_dual",
+                        lambda self, *a, **k: type(alone)(**{**alone.__dict__,
+                                                             "status": "infeasible"}))
+    assert solve_milp_dual(p, gov).status == "infeasible"

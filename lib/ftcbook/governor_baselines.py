@@ -64,7 +64,8 @@ plan on a failed solve (``'fallback_shifted'``), stop when none is left (``'infe
 **MILP-seeded dual** (``'milp_dual'``, :func:`solve_milp_dual`): the MILP's plan as the start of
 the governor's local dual NLP. The MILP picks the side of every obstacle globally (for its
 conservative facet choice); the NLP then drops the facet restriction and the PWL cost error. The
-NLP's plan is kept only when IPOPT succeeds and it costs no more than the MILP's.
+NLP's plan is kept only when IPOPT succeeds and it costs no more than the MILP's; where the MILP
+has no plan (its shared facet is more restrictive than the exact exclusion) the NLP runs alone.
 """
 
 from __future__ import annotations
@@ -756,12 +757,21 @@ def solve_milp_dual(problem: StepProblem, governor: Governor, pwl: PWLCost | Non
                     time_limit: float = 60.0) -> BaselineSolution:
     """The MILP step (:func:`solve_milp`), then the dual NLP (:meth:`Governor.solve_dual`)
     started from its plan; the NLP's plan replaces the MILP's when IPOPT succeeds at no higher
-    true cost (22a). ``solve_time`` is the sum of both; ``solver`` says which plan was kept."""
+    true cost (22a). Where the (conservative) MILP has no plan, the dual NLP alone (solver
+    ``'ipopt'``). ``solve_time`` is the sum of both; ``solver`` says which plan was kept."""
     t0 = time.perf_counter()
     sol = solve_milp(problem, pwl, time_limit)
-    if not sol.success:
-        return sol
     p = problem
+    if not sol.success:
+        # The MILP's shared facet can be infeasible where the exact exclusion is not (e.g. a
+        # previous point beyond no facet): then the dual NLP runs alone from the targets.
+        nlp = governor.solve_dual(p.x0, p.r_x, p.r_u, xi_prev=p.xi_prev, u_prev=p.u_prev)
+        if nlp.status != "optimal":
+            return BaselineSolution(**{**sol.__dict__, "solve_time": time.perf_counter() - t0,
+                                       "detail": f"{sol.detail}; dual NLP alone: {nlp.status}"})
+        nan = float("nan")
+        return _finish(p, "optimal", nlp.U, nlp.cost, nan, nan, nan, t0, "ipopt",
+                       f"MILP {sol.status}; dual NLP alone {nlp.cost:.6g}", sol.size or {})
     nlp = governor.solve_dual(p.x0, p.r_x, p.r_u, U_warm=sol.U, xi_prev=p.xi_prev,
                               u_prev=p.u_prev)
     if nlp.status == "optimal" and nlp.cost <= sol.cost:
