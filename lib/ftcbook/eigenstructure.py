@@ -13,8 +13,12 @@ Writing ``G = C Phi^{-tau}`` for the effective output matrix, ``L = Phi - F G`` 
 observer matrix, and both assignments reduce to linear algebra:
 
 * ``H L = 0`` fixes ``H F`` through the linear system ``(H F) C = H Phi^{tau+1}``; with it the
-  second condition of case 1 becomes ``H sum_{i=1}^{tau} Phi^i Gamma_d = 0``, a condition on ``Q``
-  alone. :func:`admissible_q` returns the null space of these linear conditions on ``Q``.
+  second condition of case 1 becomes ``H Phi^i Gamma_d = 0``, a condition on ``Q`` alone.
+  :func:`admissible_q` returns the null space of these linear conditions on ``Q``.
+
+For ``tau >= 2`` the second condition must hold term by term, ``H F C Phi^{i-tau-1} Gamma_d = 0``
+for each ``i = 1..tau``: in eq. (11) each term carries its own ``z^{-i}``, so a vanishing *sum*
+(as Lemma 2 is printed) does not make ``G_rd`` vanish. For ``tau = 1`` the two readings agree.
 * In coordinates that split off ``H`` (or ``Gamma_d``), ``L`` is block triangular; its free block
   is the observer matrix of a smaller pair, whose gain :func:`scipy.signal.place_poles` computes.
 
@@ -112,7 +116,7 @@ def admissible_q(Phi: ArrayLike, C: ArrayLike, Gamma_d: ArrayLike, tau: int) -> 
     """Rows spanning every ``Q`` that meets case 1 of Lemma 2 (left-eigenvector assignment).
 
     The conditions are linear in ``(Q, X)`` with ``X = H F``:
-    ``Q C Gamma_d = 0``, ``Q C sum_{i=1}^{tau} Phi^i Gamma_d = 0`` and ``Q C Phi^{tau+1} = X C``.
+    ``Q C Phi^i Gamma_d = 0`` for ``i = 0..tau`` and ``Q C Phi^{tau+1} = X C``.
     The answer is their null space projected on ``Q``, with the directions ``Q C = 0`` removed
     (they give no residual). Rows are orthonormal in the quotient by ``ker C^T``.
 
@@ -122,12 +126,12 @@ def admissible_q(Phi: ArrayLike, C: ArrayLike, Gamma_d: ArrayLike, tau: int) -> 
         If no ``Q`` with ``Q C != 0`` meets the conditions.
     """
     Phi, C, Gd = check_system(Phi, C, Gamma_d, tau)
-    n, m = Phi.shape[0], C.shape[0]
-    S = sum((np.linalg.matrix_power(Phi, i) for i in range(1, tau + 1)), np.zeros((n, n)))
+    m = C.shape[0]
     P = np.linalg.matrix_power(Phi, tau + 1)
     # Unknown row vector z = [Q (1 x m), X (1 x m)]; z M = 0 with M stacking the conditions.
-    top = np.hstack([C @ Gd, C @ S @ Gd, C @ P])
-    bottom = np.hstack([np.zeros((m, Gd.shape[1])), np.zeros((m, Gd.shape[1])), -C])
+    dist = [C @ np.linalg.matrix_power(Phi, i) @ Gd for i in range(tau + 1)]
+    top = np.hstack([*dist, C @ P])
+    bottom = np.hstack([*(np.zeros((m, Gd.shape[1])) for _ in dist), -C])
     Z = _null_rows(np.vstack([top, bottom]))
     Qs = Z[:, :m] if Z.size else np.zeros((0, m))
     # Keep only directions with Q C != 0: orthonormal basis of the image of Qs under C^T.
@@ -139,8 +143,8 @@ def admissible_q(Phi: ArrayLike, C: ArrayLike, Gamma_d: ArrayLike, tau: int) -> 
             coeff = (U[:, keep] / s[keep]).T
             return coeff @ Qs
     raise DecouplingInfeasible(
-        "no Q with QC != 0 satisfies case 1 of Lemma 2: QC Gamma_d = 0, "
-        "QC sum Phi^i Gamma_d = 0 and QC Phi^(tau+1) in the row space of C have only the trivial "
+        "no Q with QC != 0 satisfies case 1 of Lemma 2: QC Phi^i Gamma_d = 0 (i = 0..tau) "
+        "and QC Phi^(tau+1) in the row space of C have only the trivial "
         f"solution (m = {m} outputs, {Gd.shape[1]} disturbances, tau = {tau}); use more outputs "
         "or fewer disturbance directions")
 
@@ -274,7 +278,11 @@ def assign_right_eigenvectors(Phi: ArrayLike, G: ArrayLike, V: ArrayLike, poles:
 
 def lemma2_residuals(Phi: ArrayLike, C: ArrayLike, Gamma_d: ArrayLike, tau: int, F: ArrayLike,
                      Q: ArrayLike) -> dict[str, float]:
-    """Norms of the quantities Lemma 2 requires to vanish (both cases)."""
+    """Norms of the quantities Lemma 2 requires to vanish (both cases).
+
+    ``"H F C Phi^(i-tau-1) Gamma_d"`` is the largest of the ``tau`` terms (each must vanish, see
+    the module docstring); ``"... (sum, as printed)"`` is the printed sum.
+    """
     Phi, C, Gd = check_system(Phi, C, Gamma_d, tau)
     F, Q = _matrix(F, "F"), np.atleast_2d(np.asarray(Q, dtype=float))
     n = Phi.shape[0]
@@ -284,10 +292,13 @@ def lemma2_residuals(Phi: ArrayLike, C: ArrayLike, Gamma_d: ArrayLike, tau: int,
     Pinv = np.linalg.inv(Phi)
     H = Q @ C
     L = Phi - F @ C @ np.linalg.matrix_power(Pinv, tau)
-    Sd = sum((np.linalg.matrix_power(Pinv, tau + 1 - i) for i in range(1, tau + 1)),
-             np.zeros((n, n))) @ Gd
+    terms = [H @ F @ C @ np.linalg.matrix_power(Pinv, tau + 1 - i) @ Gd
+             for i in range(1, tau + 1)]
     return {"H Gamma_d": float(np.linalg.norm(H @ Gd)),
-            "H F C sum Phi^(i-tau-1) Gamma_d": float(np.linalg.norm(H @ F @ C @ Sd)),
+            "H F C Phi^(i-tau-1) Gamma_d": max((float(np.linalg.norm(t)) for t in terms),
+                                               default=0.0),
+            "H F C sum Phi^(i-tau-1) Gamma_d (sum, as printed)":
+                float(np.linalg.norm(sum(terms, np.zeros_like(H @ Gd)))),
             "H L": float(np.linalg.norm(H @ L)),
             "L Gamma_d": float(np.linalg.norm(L @ Gd))}
 
@@ -348,7 +359,7 @@ def decoupled_observer(Phi: ArrayLike, C: ArrayLike, Gamma_d: ArrayLike, tau: in
         a = assign_right_eigenvectors(Phi, G, Gd, poles, require_stable)
     res = lemma2_residuals(Phi, C, Gd, tau, a.F, Q)
     key = "H L" if mode == "left" else "L Gamma_d"
-    for name in ("H F C sum Phi^(i-tau-1) Gamma_d", key):
+    for name in ("H F C Phi^(i-tau-1) Gamma_d", key):
         if res[name] > 1e-7 * max(1.0, float(np.linalg.norm(a.F))):
             raise DecouplingInfeasible(f"Lemma 2 ({mode} eigenvectors): {name} = {res[name]:.2e} "
                                        "is not zero for this Q; no decoupling design")

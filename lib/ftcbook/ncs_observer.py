@@ -33,7 +33,7 @@ from ftcbook.eigenstructure import check_system
 
 @dataclass(frozen=True)
 class SampledPlant:
-    """Sampled plant (2): ``x(k+1) = Phi x + Gamma u + Gamma_d d + Gamma_f f``, ``y = C x + D f``."""
+    """Sampled plant (2): ``x+ = Phi x + Gamma u + Gamma_d d + Gamma_f f``, ``y = C x + D f``."""
 
     Phi: NDArray[np.float64]
     Gamma: NDArray[np.float64]
@@ -67,9 +67,9 @@ def make_plant(Phi: ArrayLike, Gamma: ArrayLike, Gamma_d: ArrayLike, Gamma_f: Ar
     """Build and validate a :class:`SampledPlant` (shapes, finiteness, T > 0, Phi invertible)."""
     Phi = _mat(Phi, "Phi")
     n = Phi.shape[0]
-    C = _mat(C, "C")
-    if C.shape[1] != n:
-        C = C.T if C.shape[0] == n and C.shape[1] == 1 else C
+    C = np.atleast_2d(np.asarray(C, dtype=float))
+    if C.ndim != 2 or C.shape[1] != n:
+        raise ValueError(f"C must have {n} columns (the state dimension); got {np.shape(C)}")
     Gf = _mat(Gamma_f, "Gamma_f", n)
     D = _mat(D, "D", C.shape[0])
     if D.shape[1] != Gf.shape[1]:
@@ -93,7 +93,7 @@ def sample_plant(A: ArrayLike, B: ArrayLike, B_d: ArrayLike, B_f: ArrayLike, C: 
     if A.shape != (n, n):
         raise ValueError(f"A must be square; got {A.shape}")
     B, Bd, Bf = _mat(B, "B", n), _mat(B_d, "B_d", n), _mat(B_f, "B_f", n)
-    C = _mat(C, "C")
+    C = np.atleast_2d(np.asarray(C, dtype=float))
     if C.shape[1] != n:
         raise ValueError(f"C must have {n} columns; got {C.shape}")
     if not (math.isfinite(T) and T > 0):
@@ -249,6 +249,7 @@ class Simulation:
     r: NDArray[np.float64]
     r_w: NDArray[np.float64]
     tau: NDArray[np.int64]
+    u: NDArray[np.float64]
 
     @property
     def e(self) -> NDArray[np.float64]:
@@ -277,13 +278,15 @@ def _check_tau(tau: int | ArrayLike, steps: int, tau_max: int | None) -> NDArray
 def simulate(plant: SampledPlant, F: ArrayLike | Mapping[int, ArrayLike], Q: ArrayLike,
              tau: int | Sequence[int], u: ArrayLike, d: ArrayLike, f: ArrayLike,
              x0: ArrayLike | None = None, xhat0: ArrayLike | None = None,
-             noise: ArrayLike | None = None) -> Simulation:
+             noise: ArrayLike | None = None, feedback: ArrayLike | None = None) -> Simulation:
     """Run plant (2), network ``w(k) = y(k - tau_k)`` and observer (6) for ``K`` steps.
 
     ``F`` is one gain or a mapping ``tau -> F_tau`` (time-varying delay: the gain of the current
     delay is used, eq. (6) with ``F_{tau_k}``); ``tau`` a constant or a length-``K`` sequence
     bounded by the largest key of ``F``. ``u``, ``d``, ``f`` are ``(K, .)`` input sequences;
-    ``noise`` (optional, ``(K, m)``) is added to the measured output ``y`` before transmission.
+    ``noise`` (optional, ``(K, m)``) is added to the measured output ``y`` before transmission;
+    ``feedback`` (optional gain ``K_c``) closes the loop with ``u(k) = u_ext(k) - K_c xhat(k)``
+    (the plant of the paper's example is open-loop unstable). The applied input is ``sim.u``.
     Returns :class:`Simulation` with residuals ``r`` (eq. (9)) and ``r_w = Q (w - what)``.
     """
     n, m = plant.n, plant.C.shape[0]
@@ -311,6 +314,10 @@ def simulate(plant: SampledPlant, F: ArrayLike | Mapping[int, ArrayLike], Q: Arr
     xh = np.zeros(n) if xhat0 is None else np.asarray(xhat0, dtype=float).reshape(n)
     Pinv = np.linalg.inv(plant.Phi)
     P, Gu, Gd, Gf, C, D = plant.Phi, plant.Gamma, plant.Gamma_d, plant.Gamma_f, plant.C, plant.D
+    Kfb = np.zeros((u.shape[1], n)) if feedback is None else _mat(feedback, "feedback",
+                                                                    u.shape[1])
+    if Kfb.shape[1] != n:
+        raise ValueError(f"feedback must be ({u.shape[1]}, {n}); got {Kfb.shape}")
     x = np.zeros((K + 1, n))
     x[0] = x0
     y = np.zeros((K, m))
@@ -318,11 +325,10 @@ def simulate(plant: SampledPlant, F: ArrayLike | Mapping[int, ArrayLike], Q: Arr
     xhat[0] = xh
     w = np.zeros((K, m))
     what = np.zeros((K, m))
-    for k in range(K):
-        y[k] = C @ x[k] + D @ f[k] + v[k]
-        x[k + 1] = P @ x[k] + Gu @ u[k] + Gd @ d[k] + Gf @ f[k]
+    ua = np.zeros_like(u)
     for k in range(K):
         t = int(taus[k])
+        y[k] = C @ x[k] + D @ f[k] + v[k]
         if k - t >= 0:
             w[k] = y[k - t]
         else:  # unforced history before time 0
@@ -330,12 +336,14 @@ def simulate(plant: SampledPlant, F: ArrayLike | Mapping[int, ArrayLike], Q: Arr
         pred = C @ np.linalg.matrix_power(Pinv, t) @ xhat[k]
         for i in range(1, t + 1):
             if k - i >= 0:
-                pred -= C @ np.linalg.matrix_power(Pinv, t + 1 - i) @ Gu @ u[k - i]
+                pred -= C @ np.linalg.matrix_power(Pinv, t + 1 - i) @ Gu @ ua[k - i]
         what[k] = pred
-        xhat[k + 1] = P @ xhat[k] + Gu @ u[k] + gains[t] @ (w[k] - what[k])
+        ua[k] = u[k] - Kfb @ xhat[k]
+        x[k + 1] = P @ x[k] + Gu @ ua[k] + Gd @ d[k] + Gf @ f[k]
+        xhat[k + 1] = P @ xhat[k] + Gu @ ua[k] + gains[t] @ (w[k] - what[k])
     r = (y - xhat[:K] @ C.T) @ Q.T
     r_w = (w - what) @ Q.T
-    return Simulation(x[:K], xhat[:K], y, w, what, r, r_w, taus)
+    return Simulation(x[:K], xhat[:K], y, w, what, r, r_w, taus, ua)
 
 
 def propagate_error(plant: SampledPlant, F: ArrayLike | Mapping[int, ArrayLike],
