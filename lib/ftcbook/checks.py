@@ -33,3 +33,11 @@ def same_batch(*arrays: NDArray[np.float64], names: tuple[str, ...]) -> None:
     if len(sizes) > 1:
         shown = ", ".join(f"{n}: {a.shape[0]}" for n, a in zip(names, arrays, strict=True))
         raise ValueError(f"batch sizes differ ({shown}); expected the same number of rows")
+
+
+def positive(value: float, name: str) -> float:
+    """``value`` as a float; ``ValueError`` unless it is a positive finite number."""
+    v = float(value)
+    if not np.isfinite(v) or v <= 0:
+        raise ValueError(f"{name} must be a positive finite number; got {value!r}")
+    return v

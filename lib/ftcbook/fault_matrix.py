@@ -108,6 +108,7 @@ class DisturbanceObserver:
         object.__setattr__(self, "Ao", Ao)
         object.__setattr__(self, "D", D)
         object.__setattr__(self, "K", K)
+        object.__setattr__(self, "_Ae", Ao - K @ D)
         eig = np.linalg.eigvals(self.error_matrix)
         if not np.all(eig.real < 0):
             raise ValueError(f"A_o - K D must be Hurwitz for the observer to converge; its "
@@ -116,7 +117,7 @@ class DisturbanceObserver:
     @property
     def error_matrix(self) -> NDArray[np.float64]:
         """``A_o - l E D = A_o - K D``, the estimation-error dynamics."""
-        return self.Ao - self.K @ self.D
+        return self._Ae.copy()
 
     @property
     def l(self) -> NDArray[np.float64]:  # noqa: E743 - the thesis's name
@@ -124,7 +125,7 @@ class DisturbanceObserver:
         return np.hstack([np.zeros_like(self.K), self.K])
 
     def estimate(self, sigma: ArrayLike, x2: ArrayLike) -> tuple[NDArray, NDArray]:
-        """``(zeta_hat, Delta_d_hat) = (sigma + K x2, D zeta_hat)``, eq. (4.13); rows are batches."""
+        """``(zeta_hat, Delta_d_hat) = (sigma + K x2, D zeta_hat)``, eq. (4.13); rows: batches."""
         zeta_hat = np.asarray(sigma, dtype=float) + np.asarray(x2, dtype=float) @ self.K.T
         return zeta_hat, zeta_hat @ self.D.T
 
@@ -135,7 +136,7 @@ class DisturbanceObserver:
         Arguments are ``(nz,)``/``(n,)`` vectors or ``(B, nz)``/``(B, n)`` batches of rows.
         """
         p = np.asarray(x2, dtype=float) @ self.K.T
-        return (np.asarray(sigma, dtype=float) @ self.error_matrix.T + p @ self.Ao.T
+        return (np.asarray(sigma, dtype=float) @ self._Ae.T + p @ self.Ao.T
                 - (p @ self.D.T + np.asarray(f) + np.asarray(g_theta_u)) @ self.K.T)
 
 
@@ -264,58 +265,79 @@ class ExampleRun:
         return float(np.abs(self.x[m, 0] - self.reference[m]).max())
 
 
-class _Loop:
-    """The closed loop of the example: the state is (x, zeta, x_hat, sigma, theta_hat)."""
+@dataclass(frozen=True)
+class Variant:
+    """One closed loop run of the example: which parts are on, and the observer gain ``L``."""
 
-    def __init__(self, ex: ThesisExample, use_do: bool, compensate: bool, floor: float) -> None:
-        self.ex, self.use_do, self.compensate, self.floor = ex, use_do, compensate, floor
-        self.do, self.fo = ex.disturbance_observer(), ex.fault_observer()
-        self.floored = 0
+    name: str = "fault-tolerant (thesis)"
+    use_do: bool = True
+    compensate: bool = True
+    L: tuple[float, float] | None = None
+
+
+class _Loop:
+    """Rows of a batch of closed loops; a row's state is (x, zeta, x_hat, sigma, theta_hat)."""
+
+    def __init__(self, ex: ThesisExample, variants: list[Variant], floor: float) -> None:
+        self.ex, self.floor = ex, floor
+        self.do = ex.disturbance_observer()
+        Ls = [ex.L if v.L is None else np.asarray(v.L, dtype=float).reshape(2, 1)
+              for v in variants]
+        for L in Ls:  # validates shapes and that A - L C is Hurwitz
+            FaultMatrixObserver(ex.A, ex.E, ex.C, L)
+        self.L = np.stack(Ls)
+        self.do_on = np.array([v.use_do for v in variants], dtype=float)
+        self.comp = np.array([v.compensate for v in variants])
+        self.floored = np.zeros(len(variants), dtype=int)
+        self.dk = float((ex.D @ ex.K)[0, 0])
 
     def schedule(self, t: float) -> tuple[float, float]:
         ex = self.ex
         k = 0 if t < ex.t_switch else 1
         return ex.theta[k], ex.reference[k]
 
-    def d_hat(self, X: NDArray) -> float:
-        return float(self.do.estimate(X[6:8], X[1])[1][0]) if self.use_do else 0.0
+    def d_hat(self, X: NDArray) -> NDArray:
+        return self.do.estimate(X[:, 6:8], X[:, 1:2])[1][:, 0] * self.do_on
 
-    def control(self, t: float, X: NDArray) -> tuple[float, float]:
+    def control(self, t: float, X: NDArray, count: bool = False) -> tuple[NDArray, NDArray]:
         ex = self.ex
         _, xd = self.schedule(t)
-        x1, x2 = X[0], X[1]
-        f = ex.A[1] @ X[0:2]
-        u_star = float(ex.tsm.control(x1 - xd, x2, f, ex.g(x1), 0.0, self.d_hat(X)))
-        s = float(ex.tsm.manifold(x1 - xd, x2))
-        if not self.compensate:
-            return u_star, s
-        u, floored = fault_tolerant_input(np.array([u_star]), np.array([X[8]]), floor=self.floor)
-        self.floored += int(floored[0])
-        return float(u[0]), s
+        x1, x2 = X[:, 0], X[:, 1]
+        f = ex.A[1, 0] * x1 + ex.A[1, 1] * x2
+        u_star = ex.tsm.control(x1 - xd, x2, f, ex.g(x1), 0.0, self.d_hat(X))
+        s = ex.tsm.manifold(x1 - xd, x2)
+        u_ft, floored = fault_tolerant_input(u_star, X[:, 8], floor=self.floor)
+        if count:
+            self.floored += floored & self.comp
+        return np.where(self.comp, u_ft, u_star), s
 
-    def rhs(self, t: float, X: NDArray, u: float) -> NDArray:
+    def rhs(self, t: float, X: NDArray, u: NDArray) -> NDArray:
         ex = self.ex
         theta, _ = self.schedule(t)
-        x, zeta, x_hat, sigma, th = X[0:2], X[2:4], X[4:6], X[6:8], X[8]
-        gx = ex.g(x[0])
-        d = ex.D @ zeta
-        dx = ex.A @ x + ex.E[:, 0] * (gx * theta * u + d[0])
-        dz = ex.Ao @ zeta
-        d_hat = self.d_hat(X)
-        dxh, dth = self.fo.derivative(x_hat, x, u, th, ex.g(x_hat[0]), gx, d_hat)
-        ds = (self.do.derivative(sigma, x[1], ex.A[1] @ x, gx * th * u) if self.use_do
-              else np.zeros(2))
-        return np.concatenate([dx, dz, dxh, ds, dth])
+        x, zeta, x_hat, sigma, th = X[:, 0:2], X[:, 2:4], X[:, 4:6], X[:, 6:8], X[:, 8:9]
+        u = u[:, None]
+        gx = ex.g(x[:, 0:1])
+        d = zeta @ ex.D.T
+        f = x @ ex.A[1:2].T
+        dx = x @ ex.A.T + (gx * theta * u + d) @ ex.E.T
+        dz = zeta @ ex.Ao.T
+        d_hat = self.d_hat(X)[:, None]
+        dxh, dth = fault_observer_rhs(ex.A, ex.E, ex.C, self.L, x_hat, x, u, th,
+                                      ex.g(x_hat[:, 0:1]), gx, d_hat)
+        ds = self.do.derivative(sigma, x[:, 1:2], f, gx * th * u) * self.do_on[:, None]
+        return np.concatenate([dx, dz, dxh, ds, dth], axis=1)
 
-    def initial(self) -> NDArray:
+    def initial(self, n: int) -> NDArray:
         ex = self.ex
-        return np.array([*ex.x0, *ex.zeta0, *ex.x_hat0, 0.0, 0.0, ex.theta_hat0], dtype=float)
+        row = np.array([*ex.x0, *ex.zeta0, *ex.x_hat0, 0.0, 0.0, ex.theta_hat0], dtype=float)
+        return np.tile(row, (n, 1))
 
 
-def simulate_example(ex: ThesisExample | None = None, *, sample_time: float | None = 1e-3,
-                     use_do: bool = True, compensate: bool = True, floor: float = DEFAULT_FLOOR,
-                     record_every: int = 1, rtol: float = 1e-8) -> ExampleRun:
-    """Simulate the example of Sec. 4.5 (80 s, fault and reference step at ``t_switch``).
+def simulate_example(ex: ThesisExample | None = None, variants: list[Variant] | None = None, *,
+                     sample_time: float | None = 1e-3, floor: float = DEFAULT_FLOOR,
+                     rtol: float = 1e-8, atol: float = 1e-10,
+                     method: str = "LSODA") -> dict[str, ExampleRun]:
+    """Simulate the example of Sec. 4.5 (fault and reference step at ``t_switch``), batched.
 
     ``sample_time=h``: sampled-data control -- ``u`` computed every ``h`` and held (zero-order
     hold) while plant and observers are integrated by classical RK4 with step ``h`` (the vector
@@ -323,27 +345,41 @@ def simulate_example(ex: ThesisExample | None = None, *, sample_time: float | No
     wastes its effort; and chattering, which the chapter measures, is a sampling effect).
     ``sample_time=None``: continuous-time control, ``scipy.integrate.solve_ivp`` (LSODA) on each
     side of ``t_switch`` so the steps of fault and reference are never integrated across.
-    ``use_do=False`` drops the disturbance observer (``Delta_d_hat = 0`` in law and observer);
-    ``compensate=False`` applies ``u*`` without dividing by ``Theta_hat``.
+    A variant with ``use_do=False`` has ``Delta_d_hat = 0`` in law and observer; with
+    ``compensate=False`` it applies ``u*`` without dividing by ``Theta_hat``. All variants are
+    integrated together, one row each; returns runs keyed by variant name.
     """
     ex = ThesisExample() if ex is None else ex
-    loop = _Loop(ex, use_do, compensate, floor)
-    X0 = loop.initial()
+    variants = [Variant()] if variants is None else list(variants)
+    names = [v.name for v in variants]
+    if len(set(names)) != len(names):
+        raise ValueError(f"variant names must be distinct; got {names}")
+    loop = _Loop(ex, variants, floor)
+    B = len(variants)
+    X0 = loop.initial(B)
     if sample_time is None:
         ts, Xs = [], []
         for a, b in ((0.0, ex.t_switch), (ex.t_switch, ex.t_final)):
             t_eval = np.linspace(a, b, int(round((b - a) / 0.01)) + 1)
-            sol = solve_ivp(lambda t, X: loop.rhs(t, X, loop.control(t, X)[0]), (a, b), X0,
-                            method="LSODA", t_eval=t_eval, rtol=rtol, atol=1e-10)
+
+            def fun(t: float, y: NDArray) -> NDArray:
+                X = y.reshape(B, -1)
+                return loop.rhs(t, X, loop.control(t, X)[0]).ravel()
+
+            sol = solve_ivp(fun, (a, b), X0.ravel(), method=method, t_eval=t_eval, rtol=rtol,
+                            atol=atol)
             if not sol.success:
                 raise RuntimeError(f"solve_ivp failed on [{a}, {b}]: {sol.message}")
-            ts.append(sol.t if not ts else sol.t[1:])
-            Xs.append(sol.y.T if not Xs else sol.y.T[1:])
-            X0 = sol.y[:, -1]
+            keep = slice(None) if not ts else slice(1, None)
+            ts.append(sol.t[keep])
+            Xs.append(sol.y.T[keep].reshape(-1, B, X0.shape[1]))
+            X0 = sol.y[:, -1].reshape(B, -1)
         t = np.concatenate(ts)
-        X = np.vstack(Xs)
-        us = np.array([loop.control(ti, Xi) for ti, Xi in zip(t, X, strict=True)])
-        loop.floored = 0
+        X = np.concatenate(Xs)
+        U = np.empty((t.size, B))
+        S = np.empty((t.size, B))
+        for k, tk in enumerate(t):
+            U[k], S[k] = loop.control(tk, X[k], count=True)
     else:
         h = float(sample_time)
         if not np.isfinite(h) or h <= 0:
@@ -353,28 +389,29 @@ def simulate_example(ex: ThesisExample | None = None, *, sample_time: float | No
         if abs(n * h - ex.t_final) > 1e-9 * ex.t_final or abs(k_switch - round(k_switch)) > 1e-6:
             raise ValueError("sample_time must divide t_final and t_switch")
         t = np.arange(n + 1) * h
-        X = np.empty((n + 1, X0.size))
-        us = np.empty((n + 1, 2))
+        X = np.empty((n + 1, B, X0.shape[1]))
+        U = np.empty((n + 1, B))
+        S = np.empty((n + 1, B))
         X[0] = X0
         for k in range(n):
             tk, Xk = t[k], X[k]
-            u, s = loop.control(tk, Xk)
-            us[k] = u, s
+            u, S[k] = loop.control(tk, Xk, count=True)
+            U[k] = u
             k1 = loop.rhs(tk, Xk, u)
             k2 = loop.rhs(tk + h / 2, Xk + h / 2 * k1, u)
             k3 = loop.rhs(tk + h / 2, Xk + h / 2 * k2, u)
             k4 = loop.rhs(tk + h, Xk + h * k3, u)
             X[k + 1] = Xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        us[n] = loop.control(t[n], X[n])
-        sel = slice(None, None, max(1, int(record_every)))
-        t, X, us = t[sel], X[sel], us[sel] if record_every == 1 else us[sel]
+        U[n], S[n] = loop.control(t[n], X[n], count=True)
     if not np.all(np.isfinite(X)):
         raise RuntimeError("the closed loop diverged (non-finite state)")
     sched = np.array([loop.schedule(ti) for ti in t])
-    do = ex.disturbance_observer()
-    d = (ex.D @ X[:, 2:4].T)[0]
-    d_hat = ((ex.D @ (X[:, 6:8].T + do.K @ X[:, 1][None, :]))[0] if use_do
-             else np.zeros_like(d))
-    return ExampleRun(t=t, x=X[:, 0:2], x_hat=X[:, 4:6], theta=sched[:, 0], theta_hat=X[:, 8],
-                      d=d, d_hat=d_hat, u=us[:, 0], s=us[:, 1], reference=sched[:, 1],
-                      floored=loop.floored)
+    runs = {}
+    for b, v in enumerate(variants):
+        Xb = X[:, b]
+        d = Xb[:, 2:4] @ ex.D[0]
+        d_hat = (Xb[:, 6:8] @ ex.D[0] + loop.dk * Xb[:, 1]) * float(v.use_do)
+        runs[v.name] = ExampleRun(t=t, x=Xb[:, 0:2], x_hat=Xb[:, 4:6], theta=sched[:, 0],
+                                  theta_hat=Xb[:, 8], d=d, d_hat=d_hat, u=U[:, b], s=S[:, b],
+                                  reference=sched[:, 1], floored=int(loop.floored[b]))
+    return runs

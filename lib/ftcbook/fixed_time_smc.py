@@ -23,14 +23,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import quad
 
+from ftcbook.checks import positive as _positive
 from ftcbook.signed_power import odd_ratio, signed_power
-
-
-def _positive(value: float, name: str) -> float:
-    v = float(value)
-    if not np.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be a positive finite number; got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -120,7 +114,8 @@ class FixedTimeTSM:
         """Polyakov's bound on the time to reach ``s = 0`` from anywhere (``mu = 1``).
 
         With ``V = s^2/2``, (4.12) reads ``dV/dt = -(a V^p + b V^q)`` for
-        ``a = beta1 2^p``, ``p = (xi1+1)/2 < 1``, ``b = beta2 2^q``, ``q = (xi2+1)/2 > 1``, ``k = 1``.
+        ``a = beta1 2^p``, ``p = (xi1+1)/2 < 1``, ``b = beta2 2^q``, ``q = (xi2+1)/2 > 1``,
+        ``k = 1``.
         """
         p, q = (self._x1 + 1) / 2, (self._x2 + 1) / 2
         return polyakov_bound(self.beta1 * 2 ** p, self.beta2 * 2 ** q, p, q, 1.0)
@@ -131,9 +126,14 @@ class FixedTimeTSM:
         if s0 == 0:
             return 0.0
         x1, x2 = self._x1, self._x2
-        val, _ = quad(lambda s: 1.0 / (self.beta1 * s ** x1 + self.beta2 * s ** x2), 0.0, s0,
-                      limit=200)
-        return float(val)
+        lo, _ = quad(lambda s: 1.0 / (self.beta1 * s ** x1 + self.beta2 * s ** x2), 0.0,
+                     min(s0, 1.0), limit=200)
+        hi = 0.0
+        if s0 > 1.0:  # s = exp(v) keeps the tail well scaled for quad
+            hi, _ = quad(lambda v: 1.0 / (self.beta1 * np.exp((x1 - 1) * v)
+                                          + self.beta2 * np.exp((x2 - 1) * v)),
+                         0.0, np.log(s0), limit=200)
+        return float(lo + hi)
 
     def sliding_time(self, e1_0: float = np.inf) -> float:
         """Time to go from ``e1_0`` to 0 on ``s = 0`` (``np.inf``: the fixed-time bound).
