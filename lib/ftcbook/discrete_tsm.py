@@ -23,14 +23,8 @@ from fractions import Fraction
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.checks import positive as _positive
 from ftcbook.signed_power import odd_ratio, signed_power
-
-
-def _positive(value: float, name: str) -> float:
-    v = float(value)
-    if not np.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be a positive finite number; got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -98,10 +92,9 @@ class DiscreteTSM:
         """Closed-loop velocity-error increment φ(e1, e2) = e2_{k+1} - e2_k (eq. 5.18)."""
         e1 = np.asarray(e1, dtype=float)
         e2 = np.asarray(e2, dtype=float)
-        s = self.manifold(e1, e2)
-        return (self.beta * (signed_power(e1, self.gamma) - signed_power(e1 + self.h * e2,
-                                                                          self.gamma))
-                - self.reaching(s))
+        p1 = signed_power(e1, self.gamma)
+        s = e2 + self.beta * p1
+        return self.beta * (p1 - signed_power(e1 + self.h * e2, self.gamma)) - self.reaching(s)
 
     def control(self, e1: ArrayLike, e2: ArrayLike, f: ArrayLike, g: ArrayLike,
                 second_difference: ArrayLike = 0.0) -> NDArray[np.float64]:
@@ -200,3 +193,35 @@ def time_to_reach(e0: float, beta: float, gamma: float, tol: float = 0.0) -> flo
     if tol == 0:
         return e0 ** (1 - gamma) / (beta * (1 - gamma)) if gamma < 1 else np.inf
     return (e0 ** (1 - gamma) - tol ** (1 - gamma)) / (beta * (1 - gamma))
+
+
+def reaching_band(tsm: DiscreteTSM) -> float:
+    """Half-width of the band the discrete reaching law (5.22) keeps s in once it is reached.
+
+    For small s the map ``s ↦ s - α1 sig(s)^a`` (the α2 term is of order |s|^b, negligible
+    there) overshoots zero: its most negative value over s > 0 is ``(1/a - 1)(a α1)^(1/(1-a))``,
+    reached at ``s = (a α1)^(1/(1-a))``, and it sends no |s| below that bound above it. So s does
+    not stay at 0 (eq. 5.20) in discrete time; it stays within this band.
+    """
+    a = tsm.a
+    s_m = (a * tsm.alpha1) ** (1 / (1 - a))
+    return float(s_m * (1 / a - 1))
+
+
+def reaching_limit(tsm: DiscreteTSM) -> float:
+    """Largest |s| from which the reaching law (5.22) still shrinks |s| (|s_{k+1}| < |s_k|).
+
+    Contraction needs ``α1|s|^(a-1) + α2|s|^(b-1) < 2``; the left side grows without bound as
+    |s| grows (b > 1), so beyond the root returned here |s| grows: the law is not global.
+    """
+    from scipy.optimize import brentq
+
+    def excess(logs: float) -> float:
+        s = np.exp(logs)
+        return tsm.alpha1 * s ** (tsm.a - 1) + tsm.alpha2 * s ** (tsm.b - 1) - 2.0
+
+    lo = np.log((tsm.alpha1 / 2) ** (1 / (1 - tsm.a))) + 1.0  # above the band's 2-cycle
+    hi = np.log((2 / tsm.alpha2) ** (1 / (tsm.b - 1))) + 1.0
+    if excess(lo) >= 0 or excess(hi) <= 0:
+        raise ValueError("the reaching law has no contracting range for these gains")
+    return float(np.exp(brentq(excess, lo, hi, xtol=1e-14)))

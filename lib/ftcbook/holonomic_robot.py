@@ -95,7 +95,7 @@ def input_uncertainty(n: int, size: float = 1.0, seed: int = 0,
     """Disturbance sequences ``d1, d2`` of eq. (5.24), shape ``(n, axes)``, scaled by ``size``.
 
     Per axis a bias plus a sinusoid of period 1.5–3 s, biases of 1–2 mm per sample in position
-    and 1–3 mm/s per sample in velocity at ``size = 1``, signs and phases drawn from ``seed``.
+    and 1.5–3 mm/s per sample in velocity at ``size = 1``, signs and phases drawn from ``seed``.
     """
     if not np.isfinite(size) or size < 0:
         raise ValueError(f"size must be finite and >= 0; got {size!r}")
