@@ -267,8 +267,12 @@ class FBEController:
         ref = self.reference
         return self.plant.inverse(ref.y[:-1, 0], ref.y[:-1, 1], ref.ydot[:, 1])
 
-    def run_pass(self, y0: ArrayLike | None = None, train: bool = True) -> PassResult:
+    def run_pass(self, y0: ArrayLike | None = None, train: bool = True,
+                 feedforward: ArrayLike | None = None) -> PassResult:
         """One pass over the reference from ``y0`` (default ``y_d(0)``), training if asked.
+
+        ``feedforward`` (one value per step) replaces the CMAC's output, to run the loop with a
+        fixed feed-forward such as the plant's exact inverse; the CMAC is then not trained.
 
         Raises
         ------
@@ -282,6 +286,14 @@ class FBEController:
         if y_start.shape != (2,) or not np.all(np.isfinite(y_start)):
             raise ValueError(f"y0 must be a finite (position, velocity) pair; got {y0!r}")
         n, h = ref.n_steps, ref.h
+        fixed = None
+        if feedforward is not None:
+            fixed = np.asarray(feedforward, dtype=float).reshape(-1)
+            if fixed.shape != (n,) or not np.all(np.isfinite(fixed)):
+                raise ValueError(f"feedforward must be {n} finite values, one per step; "
+                                 f"got shape {np.shape(feedforward)}")
+            fixed = fixed.tolist()
+            train = False
         w, idx = self.cmac.weights, self._idx
         pd, vd = ref.y[:, 0].tolist(), ref.y[:, 1].tolist()
         accel = self.plant.accel
@@ -294,7 +306,7 @@ class FBEController:
         self.iteration += 1
         for k in range(n):
             ik = idx[k]
-            xa = float(w[ik].sum())
+            xa = float(w[ik].sum()) if fixed is None else fixed[k]
             xq = kp * (pd[k] - p) + kv * (vd[k] - v)
             acc = accel(p, v, xa + xq)
             p, v = p + h * v, v + h * acc
