@@ -9,13 +9,14 @@ export MPLBACKEND := Agg
 
 # Deterministic pipelines (compared by `make verify`) and benchmark pipelines (timed, not compared).
 MANIFESTS := data/manipulator/workspace_manipulator.manifest.json data/fdi/fdi_campaign.manifest.json \
-	data/governor/governor_run.manifest.json data/governor/governor_fdi_loop.manifest.json
+	data/governor/governor_run.manifest.json data/governor/governor_fdi_loop.manifest.json \
+	data/ncs/ncs_detection.manifest.json data/replanning/replanning_study.manifest.json
 # Run by `make pipelines` but not compared: SCIP stops one step at its wall-clock time limit, so
 # its bounds there depend on the machine's speed.
 UNVERIFIED_MANIFESTS := data/governor/governor_baselines.manifest.json
 BENCH_MANIFESTS := data/manipulator/bench_manipulator.manifest.json data/fdi/bench_rpi.manifest.json
 
-.PHONY: help book test lint pipelines bench verify clean distclean
+.PHONY: help book test lint browser pipelines bench verify clean distclean
 
 help:  ## list the targets
 	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 12
@@ -38,8 +39,15 @@ data/%.manifest.json: pipelines/$$(notdir $$*).py $(LIB) | $(STAMP)
 book: $(STAMP) pipelines  ## create .venv if needed, run changed pipelines, execute and render the book
 	$(PY) -m ftcbook.book --out build/html
 
-test: $(STAMP) lint  ## lint, library unit tests, and one execution test per chapter
+test: $(STAMP) lint browser  ## lint, library unit tests, one test per chapter, pages in Chromium
 	$(PY) -m pytest -q tests
+
+# The browser test drives Debian's Chromium through its ChromeDriver (no downloaded browsers).
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+browser:  ## install Debian's chromium and chromium-driver if they are missing
+	@if [ -x /usr/bin/chromium ] && [ -x /usr/bin/chromedriver ]; then :; else \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+	  $(SUDO) apt-get install -y -qq chromium chromium-driver >/dev/null; fi
 
 lint: $(STAMP)  ## ruff on the library, chapters, pipelines and tests
 	$(VENV)/bin/ruff check lib chapters pipelines tests

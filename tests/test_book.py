@@ -40,3 +40,39 @@ def test_animation_player_needs_no_cdn(tmp_path):
     book.render(nb, tmp_path / "page.html")
     html = (tmp_path / "page.html").read_text()
     assert "font-awesome" not in html and ".fa-play:before" in html
+
+
+def test_claims_page_gathers_exported_tables(tmp_path):
+    from ftcbook.claims import ClaimsTable
+
+    src = tmp_path / "chapters"
+    src.mkdir()
+    for stem, label in (("01_a", "paper"), ("02_b", "thesis")):
+        (src / f"{stem}.py").write_text(
+            f"# %% [markdown]\n# # Chapter {stem}\n#\n# > summary {stem}\n\n# %%\n"
+            "from IPython.display import Markdown, display\n"
+            "from ftcbook.claims import ClaimsTable\n"
+            f"t = ClaimsTable({label!r})\nt.add('x > 0', 'eq. 1', 'yes', 'yes', 'holds')\n"
+            "display(Markdown(t.markdown()))\n")
+    found = book.chapters(src)
+    claims_dir = tmp_path / "claims"
+    for c in found:
+        book.execute(c.path, timeout=120, claims_dir=claims_dir)
+    page = book.write_claims_page(found, claims_dir, tmp_path)
+    html = page.read_text()
+    assert 'href="01_a.html"' in html and 'href="02_b.html"' in html
+    assert html.count("x &gt; 0") == 2 and "thesis" in html
+    (claims_dir / "02_b.json").unlink()
+    with pytest.raises(ValueError, match="02_b.py exported no claims table"):
+        book.write_claims_page(found, claims_dir, tmp_path)
+    assert ClaimsTable().export() is None      # the environment was restored
+
+
+def test_figures_are_inline_whatever_mplbackend_says(tmp_path, monkeypatch):
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    path = tmp_path / "01_fig.py"
+    path.write_text("# %% [markdown]\n# # Figure\n#\n# > one plot\n\n# %%\n"
+                    "import matplotlib.pyplot as plt\nplt.plot([0, 1])\nplt.show()\n")
+    nb = book.execute(path, timeout=120)
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    assert any("image/png" in o.get("data", {}) for o in outputs)

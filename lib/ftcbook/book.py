@@ -4,13 +4,17 @@ Chapters are jupytext percent scripts in ``chapters/``. Each is turned into a no
 headless by nbclient (the working folder is the repository root, so ``data/...`` paths resolve)
 and exported by nbconvert to ``build/html/<chapter>.html``. MathJax is copied from the
 ``jupyter-server-mathjax`` wheel into ``build/html/mathjax/`` so math renders with no network.
-``index.html`` lists the chapters with their titles and one-line summaries.
+``index.html`` lists the chapters with their titles and one-line summaries, and ``claims.html``
+gathers every chapter's "claims checked" table as the chapters exported it while executing
+(:mod:`ftcbook.claims`).
 """
 
 from __future__ import annotations
 
 import argparse
 import html
+import json
+import os
 import re
 import shutil
 import sys
@@ -26,10 +30,20 @@ from nbclient.exceptions import CellExecutionError
 ROOT = Path(__file__).resolve().parents[2]
 CHAPTERS = ROOT / "chapters"
 MATHJAX_URL = "mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML-full,Safe"
-# Only STIX web fonts ship in the wheel; tell MathJax not to look for others.
+# Only STIX web fonts ship in the wheel; tell MathJax not to look for others. Its font probe
+# (a font at about:blank) and the TeX web fonts of the hidden assistive MathML would be fetched
+# and refused under file:// (console errors): point them at local() fonts, which load nothing.
 MATHJAX_FONTS = """<script type="text/x-mathjax-config">
-MathJax.Hub.Config({"HTML-CSS": {availableFonts: ["STIX-Web"], preferredFont: "STIX-Web",
-  webFont: "STIX-Web", imageFont: null}});
+(function () {
+  var local = function (name) { return {"font-family": name, src: "local('" + name + "')"}; };
+  var web = ["Caligraphic", "Caligraphic", "AMS", "Script", "Fraktur", "Fraktur"], mml = {};
+  for (var i = 0; i < web.length; i++) {
+    mml["@font-face /*" + (i + 1) + "*/"] = local("MathJax_" + web[i] + "-WEB");
+  }
+  MathJax.Hub.Config({"HTML-CSS": {availableFonts: ["STIX-Web"], preferredFont: "STIX-Web",
+    webFont: "STIX-Web", imageFont: null, styles: {"@font-face": local("MathJax_Blank")}},
+    NativeMML: {styles: mml}});
+})();
 </script>
 """
 FA_GLYPHS = "<style>" + "".join(
@@ -39,10 +53,12 @@ FA_GLYPHS = "<style>" + "".join(
                         ("step-forward", ">|"), ("fast-forward", ">>|"))) \
     + ".fa-flip-horizontal{display:inline-block;transform:scaleX(-1)}</style>"
 
-# Run first in every chapter's kernel: deprecations are errors, so a chapter cannot rot silently.
+# Run first in every chapter's kernel: deprecations are errors, so a chapter cannot rot silently;
+# figures are inline even when MPLBACKEND (the Makefile sets Agg for pipelines) says otherwise.
 PROLOGUE = """\
 import warnings
 warnings.filterwarnings("error", category=DeprecationWarning)
+get_ipython().run_line_magic("matplotlib", "inline")
 """
 
 
@@ -79,16 +95,31 @@ def chapters(folder: Path = CHAPTERS) -> list[Chapter]:
     return out
 
 
-def execute(path: Path, timeout: int = 1200) -> nbformat.NotebookNode:
+def execute(path: Path, timeout: int = 1200,
+            claims_dir: Path | None = None) -> nbformat.NotebookNode:
     """Execute one chapter script headless and return the executed notebook.
 
+    With ``claims_dir`` the chapter's claims table is exported there as ``<stem>.json``.
     Raises nbclient's ``CellExecutionError`` (which shows the failing cell and its traceback).
     """
+    from ftcbook.claims import CHAPTER_ENV, EXPORT_DIR_ENV
+
+    path = Path(path)
     nb = jupytext.read(path)
     nb.cells.insert(0, nbformat.v4.new_code_cell(PROLOGUE, metadata={"tags": ["remove_cell"]}))
     client = NotebookClient(nb, timeout=timeout, kernel_name="python3",
                             resources={"metadata": {"path": str(ROOT)}})
-    client.execute()
+    saved = {k: os.environ.get(k) for k in (EXPORT_DIR_ENV, CHAPTER_ENV)}
+    if claims_dir is not None:           # the kernel inherits this process's environment
+        os.environ[EXPORT_DIR_ENV], os.environ[CHAPTER_ENV] = str(claims_dir), path.stem
+    try:
+        client.execute()
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
     nb.cells.pop(0)
     return nb
 
@@ -121,11 +152,13 @@ def copy_mathjax(out_dir: Path) -> None:
         shutil.copytree(src, dst)
 
 
-def write_index(book: list[Chapter], out_dir: Path) -> None:
+def write_index(book: list[Chapter], out_dir: Path, claims_page: bool = False) -> None:
     """Write ``index.html``: the table of contents with titles, summaries and links."""
     items = "\n".join(
         f'<li><a href="{c.stem}.html">{html.escape(c.title)}</a><br>'
         f"<span class=summary>{html.escape(c.summary)}</span></li>" for c in book)
+    claims = ('<p><a href="claims.html">All claims checked</a>, gathered from the chapters.</p>'
+              if claims_page else "")
     (out_dir / "index.html").write_text(f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>Guaranteed fault diagnosis and fault-tolerant control</title>
@@ -136,23 +169,59 @@ li{{margin-bottom:1em}} .summary{{color:#444}}</style></head>
 numeric claim of its sources is checked in code. Chapters:</p>
 <ol>
 {items}
-</ol></body></html>
+</ol>
+{claims}
+</body></html>
 """)
+
+
+def write_claims_page(book: list[Chapter], claims_dir: Path, out_dir: Path) -> Path:
+    """Render ``claims.html``: every chapter's exported claims table, in book order.
+
+    Raises ``ValueError`` if a chapter exported no table (every chapter must end with one).
+    """
+    cells = [nbformat.v4.new_markdown_cell(
+        "# Claims checked, chapter by chapter\n\nEvery numeric claim of the sources, as the "
+        "chapters checked it when this book was built: the source's value, ours, and the "
+        "verdict. Each row is backed by an assertion in its chapter.")]
+    total = 0
+    for c in book:
+        f = claims_dir / f"{c.stem}.json"
+        if not f.exists():
+            raise ValueError(f"{c.path.name} exported no claims table; end it with "
+                             "display(Markdown(claims.markdown()))")
+        data = json.loads(f.read_text())
+        rows = data["rows"]
+        total += len(rows)
+        head = (f"| claim | where | {data['source_label']} | ours | verdict |\n"
+                "|---|---|---|---|---|")
+        body = "\n".join("| " + " | ".join(r[k] for k in ("claim", "where", "source", "ours",
+                                                           "verdict")) + " |" for r in rows)
+        cells.append(nbformat.v4.new_markdown_cell(
+            f"## [{c.title}]({c.stem}.html)\n\n{len(rows)} claims.\n\n{head}\n{body}"))
+    cells[0].source += f" {total} claims in {len(book)} chapters."
+    page = out_dir / "claims.html"
+    render(nbformat.v4.new_notebook(cells=cells), page)
+    return page
 
 
 def build(out_dir: Path, only: list[str] | None = None) -> None:
     """Execute and render every chapter (or those named in ``only``) into ``out_dir``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     copy_mathjax(out_dir)
+    claims_dir = out_dir / "claims"
     book = chapters()
     for c in book:
         if only and c.stem not in only:
             continue
         start = time.perf_counter()
         print(f"executing {c.path.name} ...", flush=True)
-        render(execute(c.path), out_dir / f"{c.stem}.html")
+        render(execute(c.path, claims_dir=claims_dir), out_dir / f"{c.stem}.html")
         print(f"  rendered {c.stem}.html in {time.perf_counter() - start:.0f} s", flush=True)
-    write_index(book, out_dir)
+    complete = all((claims_dir / f"{c.stem}.json").exists() for c in book)
+    if complete:
+        write_claims_page(book, claims_dir, out_dir)
+    write_index(book, out_dir, claims_page=complete)
     print(f"book written to {out_dir / 'index.html'}")
 
 

@@ -2,11 +2,21 @@
 
 Each numeric claim of a source gets a row: what is claimed, where, the source's value, ours, and
 the verdict. A chapter records rows as it proves them and displays the table at the end.
+
+When the book builder executes a chapter it sets ``FTCBOOK_CLAIMS_DIR`` and ``FTCBOOK_CHAPTER``;
+:meth:`ClaimsTable.markdown` then also writes the rows to ``<dir>/<chapter>.json``, from which
+the builder makes the book's page of all claims (:func:`ftcbook.book.write_claims_page`).
 """
 
 from __future__ import annotations
 
+import json
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
+
+EXPORT_DIR_ENV = "FTCBOOK_CLAIMS_DIR"
+CHAPTER_ENV = "FTCBOOK_CHAPTER"
 
 
 @dataclass
@@ -26,7 +36,21 @@ class ClaimsTable:
     def __len__(self) -> int:
         return len(self.rows)
 
+    def export(self) -> Path | None:
+        """Write the rows to ``$FTCBOOK_CLAIMS_DIR/$FTCBOOK_CHAPTER.json`` when both are set."""
+        folder, chapter = os.environ.get(EXPORT_DIR_ENV), os.environ.get(CHAPTER_ENV)
+        if not (folder and chapter):
+            return None
+        path = Path(folder) / f"{chapter}.json"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        rows = [dict(zip(("claim", "where", "source", "ours", "verdict"), r, strict=True))
+                for r in self.rows]
+        path.write_text(json.dumps({"chapter": chapter, "source_label": self.source_label,
+                                    "rows": rows}, ensure_ascii=False, indent=1))
+        return path
+
     def markdown(self) -> str:
-        """The table as Markdown."""
+        """The table as Markdown (exported for the book's claims page, see the module doc)."""
+        self.export()
         head = f"| claim | where | {self.source_label} | ours | verdict |\n|---|---|---|---|---|"
         return "\n".join([head, *("| " + " | ".join(r) + " |" for r in self.rows)])
