@@ -54,9 +54,10 @@ lint: $(STAMP)  ## ruff on the library, chapters, pipelines and tests
 
 pipelines: $(MANIFESTS) $(UNVERIFIED_MANIFESTS) $(BENCH_MANIFESTS)  ## run the pipelines whose inputs changed
 
-bench: $(STAMP)  ## re-run every benchmark pipeline now
+bench: $(STAMP)  ## re-run every benchmark pipeline now (the book's own build time last)
 	$(PY) pipelines/bench_manipulator.py --out data/manipulator
 	$(PY) pipelines/bench_rpi.py --out data/fdi
+	$(PY) pipelines/bench_book.py --out data/book
 
 verify: $(STAMP)  ## re-run the deterministic pipelines into a temp dir and compare with the manifests
 	@tmp=$$(mktemp -d); status=0; \

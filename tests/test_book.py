@@ -76,3 +76,18 @@ def test_figures_are_inline_whatever_mplbackend_says(tmp_path, monkeypatch):
     nb = book.execute(path, timeout=120)
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
     assert any("image/png" in o.get("data", {}) for o in outputs)
+
+
+def test_figures_and_tables_are_numbered_with_anchors():
+    img = '<div class="jp-RenderedImage jp-OutputArea-output" tabindex="0">\n<img src="a"/>\n</div>'
+    body, n_fig, n_tab = book.number_figures_and_tables(f"{img}<table><tr></tr></table>{img}", 3)
+    assert (n_fig, n_tab) == (2, 1)
+    assert 'id="fig-3-2"' in body and "Figure 3.2</a>" in body
+    assert '<table id="table-3-1"><caption><a href="#table-3-1">Table 3.1</a>' in body
+
+
+def test_front_matter_and_appendices_need_no_claims(tmp_path):
+    for stem in ("00_intro", "01_a", "90_perf"):
+        (tmp_path / f"{stem}.py").write_text(f"# %% [markdown]\n# # {stem}\n#\n# > s\n")
+    found = {c.stem: c.has_claims for c in book.chapters(tmp_path)}
+    assert found == {"00_intro": False, "01_a": True, "90_perf": False}

@@ -14,6 +14,7 @@ from ftcbook import book
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "build" / "test-html"
 CHAPTERS = book.chapters()
+NUMBERED: dict[str, tuple[int, int]] = {}
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +31,9 @@ def site():
 def test_chapter_executes(chapter, site):
     page = site / f"{chapter.stem}.html"
     page.unlink(missing_ok=True)
-    book.render(book.execute(chapter.path, timeout=600, claims_dir=site / "claims"), page)
+    NUMBERED[chapter.stem] = book.render(
+        book.execute(chapter.path, timeout=600, claims_dir=site / "claims"), page,
+        chapter.number)
     assert page.stat().st_size > 0
 
 
@@ -45,7 +48,7 @@ def test_pages_in_browser(site):
         pytest.fail(f"chapters not rendered (their execution tests failed or were deselected): "
                     f"{missing}")
     book.write_claims_page(CHAPTERS, site / "claims", site)
-    book.write_index(CHAPTERS, site, claims_page=True)
+    book.write_index(CHAPTERS, site, claims_page=True, numbered=NUMBERED)
     pages = ["index.html", "claims.html", *(f"{c.stem}.html" for c in CHAPTERS)]
     driver = chromium_driver()
     try:
@@ -57,6 +60,10 @@ def test_pages_in_browser(site):
     assert not problems, problems
     by_page = {r.page: r for r in reports}
     assert by_page["index.html"].links >= len(CHAPTERS) + 1
+    assert by_page["index.html"].links >= len(CHAPTERS) + 1 + sum(
+        f + t for f, t in NUMBERED.values())
     for c in CHAPTERS:
         r = by_page[f"{c.stem}.html"]
-        assert r.math_rendered > 0 and r.images > 0, (c.stem, r)
+        if c.has_claims:
+            assert r.math_rendered > 0 and r.images > 0, (c.stem, r)
+        assert NUMBERED.get(c.stem, (0, 0))[0] == r.images, (c.stem, "unnumbered figures")

@@ -75,6 +75,17 @@ class Chapter:
         """File name without suffix, also the name of its HTML page."""
         return self.path.stem
 
+    @property
+    def number(self) -> int:
+        """The chapter's number, from its file name."""
+        return int(self.stem[:2])
+
+    @property
+    def has_claims(self) -> bool:
+        """Whether the chapter must end with a claims table: all but the front matter (00) and
+        the appendices (90 and above)."""
+        return 0 < self.number < 90
+
 
 def chapters(folder: Path = CHAPTERS) -> list[Chapter]:
     """The book's chapters in order (file names start with their number).
@@ -124,8 +135,35 @@ def execute(path: Path, timeout: int = 1200,
     return nb
 
 
-def render(nb: nbformat.NotebookNode, out: Path) -> None:
-    """Export an executed notebook to standalone HTML that loads MathJax from ``mathjax/``."""
+def number_figures_and_tables(body: str, chapter: int) -> tuple[str, int, int]:
+    """Number every output image as "Figure <chapter>.<k>" and every table as "Table
+    <chapter>.<k>", each with an anchor (``fig-<chapter>-<k>``, ``table-<chapter>-<k>``) that
+    links to itself. Returns the page and the counts of figures and tables."""
+    counts = {"fig": 0, "table": 0}
+
+    def figure(m: re.Match) -> str:
+        counts["fig"] += 1
+        ref = f"fig-{chapter}-{counts['fig']}"
+        return (f'{m.group(1)}\n<p class="fig-number" id="{ref}"><a href="#{ref}">Figure '
+                f"{chapter}.{counts['fig']}</a></p>")
+
+    def table(m: re.Match) -> str:
+        counts["table"] += 1
+        ref = f"table-{chapter}-{counts['table']}"
+        return (f'<table id="{ref}"><caption><a href="#{ref}">Table {chapter}.'
+                f"{counts['table']}</a></caption>")
+
+    body = re.sub(r'(<div class="jp-RenderedImage[^>]*>\s*<img [^>]*>\s*</div>)', figure, body)
+    body = re.sub(r"<table>", table, body)
+    return body, counts["fig"], counts["table"]
+
+
+def render(nb: nbformat.NotebookNode, out: Path,
+           chapter: int | None = None) -> tuple[int, int]:
+    """Export an executed notebook to standalone HTML that loads MathJax from ``mathjax/``.
+
+    With ``chapter`` its figures and tables are numbered (:func:`number_figures_and_tables`);
+    returns their counts."""
     from nbconvert import HTMLExporter
 
     exporter = HTMLExporter(mathjax_url=MATHJAX_URL)
@@ -139,7 +177,11 @@ def render(nb: nbformat.NotebookNode, out: Path) -> None:
     # matplotlib's animation player links Font Awesome from a CDN for its button icons: drop the
     # link and draw the icons as plain characters instead.
     body = re.sub(r'<link href="https://[^"]*font-awesome[^"]*"[^>]*/?>', lambda _: FA_GLYPHS, body)
+    n_fig = n_tab = 0
+    if chapter is not None:
+        body, n_fig, n_tab = number_figures_and_tables(body, chapter)
     out.write_text(body)
+    return n_fig, n_tab
 
 
 def copy_mathjax(out_dir: Path) -> None:
@@ -152,18 +194,31 @@ def copy_mathjax(out_dir: Path) -> None:
         shutil.copytree(src, dst)
 
 
-def write_index(book: list[Chapter], out_dir: Path, claims_page: bool = False) -> None:
-    """Write ``index.html``: the table of contents with titles, summaries and links."""
+def write_index(book: list[Chapter], out_dir: Path, claims_page: bool = False,
+                numbered: dict[str, tuple[int, int]] | None = None) -> None:
+    """Write ``index.html``: the table of contents with titles, summaries and links, and with
+    ``numbered`` (stem -> figure and table counts) links to every figure and table."""
+    numbered = numbered or {}
+
+    def refs(c: Chapter) -> str:
+        n_fig, n_tab = numbered.get(c.stem, (0, 0))
+        links = [f'<a href="{c.stem}.html#fig-{c.number}-{k}">{c.number}.{k}</a>'
+                 for k in range(1, n_fig + 1)]
+        tabs = [f'<a href="{c.stem}.html#table-{c.number}-{k}">{c.number}.{k}</a>'
+                for k in range(1, n_tab + 1)]
+        out = (f"<br><span class=refs>figures {', '.join(links)}</span>" if links else "")
+        return out + (f"<br><span class=refs>tables {', '.join(tabs)}</span>" if tabs else "")
+
     items = "\n".join(
-        f'<li><a href="{c.stem}.html">{html.escape(c.title)}</a><br>'
-        f"<span class=summary>{html.escape(c.summary)}</span></li>" for c in book)
+        f'<li value="{c.number}"><a href="{c.stem}.html">{html.escape(c.title)}</a><br>'
+        f"<span class=summary>{html.escape(c.summary)}</span>{refs(c)}</li>" for c in book)
     claims = ('<p><a href="claims.html">All claims checked</a>, gathered from the chapters.</p>'
               if claims_page else "")
     (out_dir / "index.html").write_text(f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>Guaranteed fault diagnosis and fault-tolerant control</title>
 <style>body{{font-family:sans-serif;max-width:46em;margin:2em auto;line-height:1.5}}
-li{{margin-bottom:1em}} .summary{{color:#444}}</style></head>
+li{{margin-bottom:1em}} .summary{{color:#444}} .refs{{font-size:85%;color:#666}}</style></head>
 <body><h1>Guaranteed fault diagnosis and fault-tolerant control</h1>
 <p>An executable book: every method is posed and solved as a mathematical program, every
 numeric claim of its sources is checked in code. Chapters:</p>
@@ -178,13 +233,15 @@ numeric claim of its sources is checked in code. Chapters:</p>
 def write_claims_page(book: list[Chapter], claims_dir: Path, out_dir: Path) -> Path:
     """Render ``claims.html``: every chapter's exported claims table, in book order.
 
-    Raises ``ValueError`` if a chapter exported no table (every chapter must end with one).
+    Raises ``ValueError`` if a chapter exported no table (every chapter but the front matter
+    and the appendices must end with one, :attr:`Chapter.has_claims`).
     """
     cells = [nbformat.v4.new_markdown_cell(
         "# Claims checked, chapter by chapter\n\nEvery numeric claim of the sources, as the "
         "chapters checked it when this book was built: the source's value, ours, and the "
         "verdict. Each row is backed by an assertion in its chapter.")]
     total = 0
+    book = [c for c in book if c.has_claims]
     for c in book:
         f = claims_dir / f"{c.stem}.json"
         if not f.exists():
@@ -211,17 +268,19 @@ def build(out_dir: Path, only: list[str] | None = None) -> None:
     copy_mathjax(out_dir)
     claims_dir = out_dir / "claims"
     book = chapters()
+    numbered = {}
     for c in book:
         if only and c.stem not in only:
             continue
         start = time.perf_counter()
         print(f"executing {c.path.name} ...", flush=True)
-        render(execute(c.path, claims_dir=claims_dir), out_dir / f"{c.stem}.html")
+        numbered[c.stem] = render(execute(c.path, claims_dir=claims_dir),
+                                  out_dir / f"{c.stem}.html", c.number)
         print(f"  rendered {c.stem}.html in {time.perf_counter() - start:.0f} s", flush=True)
-    complete = all((claims_dir / f"{c.stem}.json").exists() for c in book)
+    complete = all((claims_dir / f"{c.stem}.json").exists() for c in book if c.has_claims)
     if complete:
         write_claims_page(book, claims_dir, out_dir)
-    write_index(book, out_dir, claims_page=complete)
+    write_index(book, out_dir, claims_page=complete, numbered=numbered)
     print(f"book written to {out_dir / 'index.html'}")
 
 

@@ -1,0 +1,38 @@
+"""`make verify`, proven on the quicker deterministic pipelines: a clean re-run into an empty
+folder gives artifacts byte-identical to the committed ones (their manifests' SHA-256).
+
+The long pipelines (the governor's full turn, the workspace grids) are compared by `make verify`
+itself; the SCIP baselines are not deterministic (a wall-clock time limit) and are not compared.
+"""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from ftcbook.manifest import compare, stale_inputs
+
+ROOT = Path(__file__).resolve().parents[1]
+QUICK = {"ncs_detection": "ncs", "replanning_study": "replanning", "fdi_campaign": "fdi",
+         "governor_fdi_loop": "governor"}
+
+
+@pytest.mark.timeout(900)
+@pytest.mark.parametrize("name", sorted(QUICK))
+def test_clean_rerun_reproduces_the_committed_artifacts(name, tmp_path):
+    committed = ROOT / "data" / QUICK[name] / f"{name}.manifest.json"
+    stale = stale_inputs(committed)
+    assert not stale, f"{name}'s committed data are out of date ({stale}): run `make pipelines`"
+    out = tmp_path / name
+    if name == "governor_fdi_loop":   # reads the governed references of governor_run
+        extra = ["--runs", str(ROOT / "data" / "governor" / "runs.json")]
+    else:
+        extra = []
+    script = ROOT / "pipelines" / f"{name}.py"
+    if "--store" in script.read_text():   # a resumable campaign: start from an empty store
+        extra += ["--store", str(tmp_path / "store")]
+    proc = subprocess.run([sys.executable, str(script), "--out", str(out), *extra], cwd=ROOT,
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert compare(committed, out / f"{name}.manifest.json") == []
