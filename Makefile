@@ -31,10 +31,13 @@ $(STAMP): environment-requirements.txt pyproject.toml
 # A pipeline re-runs when the hashes of its inputs or the package versions differ from its
 # manifest (file times alone say nothing on a fresh clone).
 .SECONDEXPANSION:
-data/%.manifest.json: pipelines/$$(notdir $$*).py $(LIB) | $(STAMP)
+data/%.manifest.json: pipelines/$$(notdir $$*).py $(LIB) $(STAMP)
 	@if $(PY) -m ftcbook.manifest stale $@; then \
 	  $(PY) pipelines/$(notdir $*).py --out $(dir $@); \
 	else echo "$@: inputs unchanged"; touch $@; fi
+
+# The FDI loop replays the governed references that governor_run writes.
+data/governor/governor_fdi_loop.manifest.json: data/governor/governor_run.manifest.json
 
 book: $(STAMP) pipelines  ## create .venv if needed, run changed pipelines, execute and render the book
 	$(PY) -m ftcbook.book --out build/html

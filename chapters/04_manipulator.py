@@ -17,8 +17,9 @@
 #
 # **Source.** X. Yan, *Modelling and Control of Advanced Mechatronic System*, PhD thesis,
 # University of Manchester, 2017, chapter 3 (pp. 37–59). Equation and figure numbers below are the
-# thesis's. Later chapters (fault-matrix fault-tolerant control, set-point re-planning) build on
-# the model made here.
+# thesis's. The thesis's later chapters (fault-matrix fault-tolerant control, set-point
+# re-planning; chapters 5 and 6 here) work on their own smaller examples; chapter 7 uses one joint
+# of the arm modelled here as its nonlinear plant.
 #
 # The thesis models a three-joint arm whose proportions follow the ABB IRB 120: a base joint about
 # the vertical axis carries a short horizontal link, and two further links swing in the vertical
