@@ -14,7 +14,12 @@ MANIFESTS := data/manipulator/workspace_manipulator.manifest.json data/fdi/fdi_c
 # Run by `make pipelines` but not compared: SCIP stops one step at its wall-clock time limit, so
 # its bounds there depend on the machine's speed.
 UNVERIFIED_MANIFESTS := data/governor/governor_baselines.manifest.json
-BENCH_MANIFESTS := data/manipulator/bench_manipulator.manifest.json data/fdi/bench_rpi.manifest.json
+BENCH_MANIFESTS := data/manipulator/bench_manipulator.manifest.json data/fdi/bench_rpi.manifest.json \
+	data/campaign/bench_campaign.manifest.json
+# Campaigns run on a local dask.distributed cluster, or on the scheduler given here
+# (`make pipelines DASK_SCHEDULER=tcp://host:8786`; `sync` runs them in process).
+DASK_SCHEDULER ?=
+export FTCBOOK_DASK_SCHEDULER := $(DASK_SCHEDULER)
 
 .PHONY: help book test lint browser pipelines bench verify clean distclean
 
@@ -60,13 +65,15 @@ pipelines: $(MANIFESTS) $(UNVERIFIED_MANIFESTS) $(BENCH_MANIFESTS)  ## run the p
 bench: $(STAMP)  ## re-run every benchmark pipeline now (the book's own build time last)
 	$(PY) pipelines/bench_manipulator.py --out data/manipulator
 	$(PY) pipelines/bench_rpi.py --out data/fdi
+	$(PY) pipelines/bench_campaign.py --out data/campaign
 	$(PY) pipelines/bench_book.py --out data/book
 
 verify: $(STAMP)  ## re-run the deterministic pipelines into a temp dir and compare with the manifests
 	@tmp=$$(mktemp -d); status=0; \
 	for m in $(MANIFESTS); do \
-	  name=$$(basename $$m .manifest.json); \
-	  $(PY) pipelines/$$name.py --out $$tmp/$$name >/dev/null || status=1; \
+	  name=$$(basename $$m .manifest.json); store=""; \
+	  grep -q -- --store pipelines/$$name.py && store="--store $$tmp/store-$$name"; \
+	  $(PY) pipelines/$$name.py --out $$tmp/$$name $$store >/dev/null || status=1; \
 	  $(PY) -m ftcbook.manifest compare $$m $$tmp/$$name/$$name.manifest.json || status=1; \
 	done; rm -rf $$tmp; exit $$status
 

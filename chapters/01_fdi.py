@@ -409,7 +409,10 @@ claim("zonotope mRPI at least 10x faster than vertex enumeration", "our target",
 # noise and disturbance at random box vertices (the extreme inputs) or inside the boxes, every
 # sensor lost alone at several onsets and for several durations, pairs of sensors, on a circle
 # that keeps the separation (16) at every sample — and then on a slower circle that violates it,
-# and with the paper's switch without a dwell.
+# and with the paper's switch without a dwell. The trials run in chunks of 500 on the book's
+# campaign runner (`ftcbook.campaign`, on Dask: a local cluster, a scheduler named by
+# `FTCBOOK_DASK_SCHEDULER`, or in process), each chunk seeded from the campaign seed and its
+# index, so the counts below do not depend on how many workers computed them.
 
 # %%
 camp = read_json("data/fdi/campaign.json", "pipelines")

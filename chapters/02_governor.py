@@ -300,7 +300,9 @@ assert amb["dual"] < amb["pointwise"] < ideal["violating_instants"] * 3
 # The pipeline `governor_fdi_loop` feeds each fast-rate reference into chapter 1's closed loop
 # (observers, residual tests, switch with its recovery dwell) and loses each sensor in turn —
 # at onsets spread over the turn and right before every instant where (17) fails — in thousands
-# of trials with extreme and interior noise.
+# of trials with extreme and interior noise. Each reference is one campaign of the runner
+# `ftcbook.campaign` (chunks of trials on Dask workers, seeded per chunk, results combined in
+# trial order), so the counts are the same on one core or many.
 
 # %%
 loop = read_json("data/governor/fdi_loop.json", "pipelines")

@@ -503,7 +503,9 @@ claim("a P minimising (14) isolates the two faults", "Sec. 5, Step 4", "P found,
 # noise on both outputs (σ = 0.02 and 0.1) to the random disturbance, injects a step fault of
 # amplitude 1 at sample 30, and sweeps the threshold $J$ of the test $|r(k)| > J$ over 20 000
 # runs per case. "Not decoupled" uses the same $Q$ (so Step 1 holds) with a gain from plain pole
-# placement at $\{0.3, 0.35\}$ — the disturbance then leaks in through the dynamics.
+# placement at $\{0.3, 0.35\}$ — the disturbance then leaks in through the dynamics. The runs
+# go through the book's campaign runner (`ftcbook.campaign`: chunks of 5 000 runs on Dask
+# workers, each chunk seeded from the campaign seed and its index, counts summed in run order).
 
 # %%
 det = read_json("data/ncs/detection.json", "pipelines")

@@ -174,3 +174,32 @@ print(f"whole book {bb['wall_seconds']:.0f} s ({bb['wall_seconds'] / 60:.1f} min
       f"<= 10 min from a warm venv: {'met' if bb['wall_seconds'] <= 600 else 'not met'}), "
       f"peak memory {bb['peak_rss_mib']:.0f} MiB")
 assert sum(bb["chapter_seconds"].values()) <= bb["wall_seconds"] + len(names)
+
+# %% [markdown]
+# ## Campaigns on Dask
+#
+# The fault campaigns run through `ftcbook.campaign`: chunks of trials, each with its own seed
+# derived from the campaign's seed and the chunk's index, on a local `dask.distributed` cluster
+# (or the scheduler named by `FTCBOOK_DASK_SCHEDULER`). Throughput of the FDI campaign's trial
+# function in process (synchronous) and on 1 and 2 worker processes; the results of every mode
+# are checked identical.
+
+# %%
+cb = read_json("data/campaign/bench_campaign.json", "bench")
+rows = [[r["mode"], r["workers"], f"{r['best_s']:.2f}", f"{r['trials_per_s']:.0f}",
+         f"{r['speedup_vs_sync']:.2f}", f"{r['startup_s']:.2f}"] for r in cb["rows"]]
+table(["mode", "workers", "best s", "trials / s", "vs in-process", "cluster start-up s"], rows)
+fig, ax = plt.subplots(figsize=(5, 3))
+dist = [r for r in cb["rows"] if r["workers"] > 0]
+ax.plot([r["workers"] for r in dist], [r["trials_per_s"] for r in dist], "o-",
+        label="local cluster")
+sync = next(r for r in cb["rows"] if r["workers"] == 0)
+ax.axhline(sync["trials_per_s"], color="k", ls="--", label="in process")
+ax.set(xlabel="worker processes", ylabel="trials per second", xticks=[1, 2],
+       title=f"{cb['n_trials']} trials, chunks of {cb['chunk_size']}")
+ax.legend()
+plt.tight_layout()
+plt.show()
+assert cb["results_identical"]
+print(f"machine: {cb['machine']['cpu_count']} cores; load average before/after "
+      f"{cb['load_average_before'][0]:.2f}/{cb['load_average_after'][0]:.2f}")

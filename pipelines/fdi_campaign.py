@@ -4,7 +4,11 @@ Builds the sets of the example (Sec. 4; :func:`ftcbook.set_membership_fdi.paper_
 ``eps = 1e-3``), then runs closed-loop trials of plant, observers, residuals (9), decisions
 ``r^i_k not in R^{i,H}``, switch and delayed feedback (6), with sensor losses (8) injected and
 removed, noise and disturbances at random box vertices or uniform inside (chosen per trial and
-signal), initial errors drawn in the RPI sets. Vectorised over trials (numpy), seeded.
+signal), initial errors drawn in the RPI sets. Vectorised over the trials of a chunk (numpy); the
+chunks run on :class:`ftcbook.campaign.CampaignRunner` (a local Dask cluster, the scheduler named by
+``FTCBOOK_DASK_SCHEDULER``, or ``sync`` in process), each seeded from (campaign seed, chunk index),
+so the artifact does not depend on the number of workers. Finished chunks are kept under
+``--store`` (default ``build/campaigns/fdi_campaign``) and an interrupted run resumes.
 
 * ``separated``: circle of radius 25, 80 steps per turn, four phases; (17) holds at every
   instant for every sensor (checked: :func:`separation_margins` > 0). The guarantee: no false
@@ -25,13 +29,15 @@ signal), initial errors drawn in the RPI sets. Vectorised over trials (numpy), s
 from __future__ import annotations
 
 import argparse
+import functools
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from ftcbook import governor_example as ex
+from ftcbook.campaign import CampaignRunner
 from ftcbook.lifted import (
     ThetaNotInvertible,
     delayed_loop_spectral_radius,
@@ -68,14 +74,15 @@ TRIALS_BAD = 6000
 TRIALS_NO_DWELL = 2000
 TRIALS_RECOVERY = 1000
 TRIALS_VARIANT = 4000
-BATCH = 2000
+CHUNK = 500
+"""Trials per chunk (the unit of work of the campaign runner)."""
 ONSETS = (5, 17, 33, 50)
 DURATIONS = (TAU, 8, 25, None)
 ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "lib" / "ftcbook"
 INPUTS = [Path(__file__), LIB / "set_membership_fdi.py", LIB / "lifted.py", LIB / "zonotope.py",
           LIB / "invariance.py", LIB / "governor_example.py", LIB / "linear_design.py",
-          LIB / "manifest.py"]
+          LIB / "manifest.py", LIB / "campaign.py"]
 
 
 def scenarios_separated() -> list[list[tuple[int, int, int | None]]]:
@@ -138,17 +145,33 @@ def merge(total: dict | None, part: dict) -> dict:
     return total
 
 
-def run(design: FDIDesign, xbar: np.ndarray, ubar: np.ndarray, scen: list, trials: int,
-        rng: np.random.Generator, dwell: int, separated: np.ndarray, bar: tqdm) -> dict:
-    """Run ``trials`` trials in batches and return the summed :func:`score_simulation`."""
+def trial_chunk(rng: np.random.Generator, trials: np.ndarray, design: FDIDesign,
+                xbar: np.ndarray, ubar: np.ndarray, scen: list, dwell: int,
+                separated: np.ndarray) -> dict:
+    """:func:`score_simulation` of the consecutive trials ``trials`` (trial ``j`` runs scenario
+    ``j % len(scen)``), all drawn from ``rng``."""
     T = ubar.shape[0]
+    sim = simulate_fdi(design, xbar, ubar, masks(scen, trials.size, T, int(trials[0])), rng=rng,
+                       n_trials=trials.size, noise="mixed", initial="random", dwell=dwell)
+    return score_simulation(design, sim, xbar, separated)
+
+
+def run(runner: CampaignRunner, name: str, design: FDIDesign, xbar: np.ndarray,
+        ubar: np.ndarray, scen: list, trials: int, dwell: int, separated: np.ndarray,
+        variant: str = "paper") -> dict:
+    """Run the campaign ``name`` of ``trials`` trials and return the summed counts.
+
+    Seeded by ``(SEED, crc32(name))``; ``variant`` names the design (for the store key).
+    """
+    fn = functools.partial(trial_chunk, design=design, xbar=xbar, ubar=ubar, scen=scen,
+                           dwell=dwell, separated=separated)
+    params = {"variant": variant, "eps": EPS, "xbar": xbar, "ubar": ubar, "scen": scen,
+              "dwell": dwell}
+    res = runner.run(name, fn, trials, seed=(SEED, zlib.crc32(name.encode())), chunk_size=CHUNK,
+                     params=params, inputs=INPUTS)
     total = None
-    for start in range(0, trials, BATCH):
-        n = min(BATCH, trials - start)
-        sim = simulate_fdi(design, xbar, ubar, masks(scen, n, T, start), rng=rng, n_trials=n,
-                           noise="mixed", initial="random", dwell=dwell)
-        total = merge(total, score_simulation(design, sim, xbar, separated))
-        bar.update(n)
+    for part in res.chunks:
+        total = merge(total, part)
     return total
 
 
@@ -221,8 +244,10 @@ def design_summary(design: FDIDesign) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "data" / "fdi")
+    parser.add_argument("--store", type=Path, default=ROOT / "build" / "campaigns",
+                        help="folder of finished chunks (resume); FTCBOOK_DASK_SCHEDULER picks "
+                        "the scheduler (unset: local cluster, sync: in process, or an address)")
     args = parser.parse_args(argv)
-    rng = np.random.default_rng(SEED)
     t0 = time.perf_counter()
     design = paper_design(eps=EPS, verify_tracking=True)
     own = paper_design(eps=EPS, feedback_error_set="own")
@@ -254,14 +279,14 @@ def main(argv: list[str] | None = None) -> int:
 
     total = (len(PHASES) * TRIALS_OK + TRIALS_BAD + TRIALS_NO_DWELL + TRIALS_RECOVERY
              + 2 * TRIALS_VARIANT)
-    with tqdm(total=total, desc="fdi trials", unit="trial") as bar:
+    with CampaignRunner(store=args.store / "fdi_campaign") as runner:
         sep_parts, refs = None, []
         for xb, ub in refs_ok:
             sep = separation_margins(design, xb, ub) > 0
             sep[:TAU] = True
             refs.append(reference_summary(design, xb, ub))
-            sep_parts = merge(sep_parts, run(design, xb, ub, scen_ok, TRIALS_OK, rng, dwell,
-                                             sep, bar))
+            sep_parts = merge(sep_parts, run(runner, f"separated-{len(refs) - 1}", design, xb,
+                                             ub, scen_ok, TRIALS_OK, dwell, sep))
         result["separated"] = {"reference": {"radius": RADIUS, "steps_per_turn": STEPS_OK,
                                              "phases": list(PHASES), "per_phase": refs},
                                "scenarios": len(scen_ok), "dwell": dwell, "counts": sep_parts}
@@ -270,29 +295,31 @@ def main(argv: list[str] | None = None) -> int:
             "reference": {"radius": RADIUS, "steps_per_turn": STEPS_BAD,
                           **reference_summary(design, xbad, ubad)},
             "scenarios": len(scen_bad), "dwell": dwell,
-            "counts": run(design, xbad, ubad, scen_bad, TRIALS_BAD, rng, dwell, sep_bad, bar)}
+            "counts": run(runner, "violated", design, xbad, ubad, scen_bad, TRIALS_BAD, dwell,
+                          sep_bad)}
 
         xb, ub = refs_ok[0]
         sep0 = separation_margins(design, xb, ub) > 0
         sep0[:TAU] = True
         repaired = [sc for sc in scen_ok if sc and all(e is not None for _, _, e in sc)]
         result["no_dwell"] = {"scenarios": len(repaired), "dwell": 0,
-                              "counts": run(design, xb, ub, repaired, TRIALS_NO_DWELL, rng, 0,
-                                            sep0, bar)}
+                              "counts": run(runner, "no_dwell", design, xb, ub, repaired,
+                                            TRIALS_NO_DWELL, 0, sep0)}
         sep_rec = separation_margins(design, xrec, urec) > 0
         sep_rec[:TAU] = True
         dwell_rec = d_rec + TAU - 1
-        counts = run(design, xrec, urec, [[(0, 20, 40)]], TRIALS_RECOVERY, rng, dwell_rec,
-                     sep_rec, bar)
+        counts = run(runner, "recovery", design, xrec, urec, [[(0, 20, 40)]], TRIALS_RECOVERY,
+                     dwell_rec, sep_rec)
         result["recovery"].update({"scenario": "sensor 1 lost on [20, 40), T = 360",
                                    "recovery_steps": int(d_rec), "dwell_used": int(dwell_rec),
                                    "counts": counts})
         for name, d in (("own_set", own), ("lifted_coupling", lifted)):
             sep_v = separation_margins(d, xb, ub) > 0
             sep_v[:TAU] = True
-            result["variants"][name]["counts"] = run(d, xb, ub, scen_ok, TRIALS_VARIANT, rng,
-                                                     dwell, sep_v, bar)
+            result["variants"][name]["counts"] = run(runner, name, d, xb, ub, scen_ok,
+                                                     TRIALS_VARIANT, dwell, sep_v, variant=name)
     result["trials_total"] = total
+    result["chunk_size"] = CHUNK
     out = args.out
     path = write_json(out / "campaign.json", result)
     write_manifest(out, "fdi_campaign", inputs=INPUTS, artifacts=[path], seed=SEED)

@@ -8,10 +8,14 @@ and :meth:`ftcbook.governor.SlowModel.fast_reference`, as ``governor_run`` build
 (plant, one observer per sensor, residuals (9), decisions ``r^i_k not in R^{i,H}``, switch,
 delayed feedback (6)) with total sensor losses (8) injected and repaired. As in
 :mod:`pipelines.fdi_campaign`: noise and disturbances at random box vertices or uniform inside
-(``noise='mixed'``, chosen per trial), initial errors drawn in the RPI sets, vectorised over
-trials, seeded, and a repaired sensor's observer kept out of the feedback for
+(``noise='mixed'``, chosen per trial), initial errors drawn in the RPI sets, vectorised over the
+trials of a chunk, and a repaired sensor's observer kept out of the feedback for
 ``dwell = max recovery steps + tau - 1`` (:func:`~ftcbook.set_membership_fdi.recovery_steps`
-over every repaired fault of every reference).
+over every repaired fault of every reference). Each reference is one campaign of
+:class:`ftcbook.campaign.CampaignRunner` (local Dask cluster by default, ``FTCBOOK_DASK_SCHEDULER``
+for a scheduler address or ``sync``), chunk ``c`` seeded from ``(SEED, crc32(name))`` and ``c``:
+the artifact does not depend on the number of workers; finished chunks are kept under ``--store``
+(default ``build/campaigns/governor_fdi_loop``) so an interrupted run resumes.
 
 Fault scenarios (per reference): healthy; every sensor alone, lost for 8 or 25 samples, with
 onsets every 25 samples over the turn, plus the onsets whose first entirely faulty window falls
@@ -31,6 +35,7 @@ sensor-instants at which some trial decided wrongly.
 from __future__ import annotations
 
 import argparse
+import functools
 import time
 import zlib
 from collections.abc import Sequence
@@ -40,6 +45,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ftcbook import governor_example as ex
+from ftcbook.campaign import CampaignRunner
 from ftcbook.governor import circle_slow_reference, slow_model
 from ftcbook.manifest import read_json, write_json, write_manifest
 from ftcbook.set_membership_fdi import (
@@ -59,8 +65,8 @@ SEED = 2018
 TAU = ex.TAU
 TRIALS = 4000
 """Trials per reference."""
-BATCH = 2000
-"""Trials simulated together."""
+BATCH = 500
+"""Trials simulated together (the chunk of the campaign runner)."""
 DURATIONS = (8, 25)
 """Lengths of the sensor losses (samples); every fault is repaired."""
 ONSET_SPACING = 25
@@ -72,7 +78,7 @@ ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "lib" / "ftcbook"
 RUNS = ROOT / "data" / "governor" / "runs.json"
 INPUTS = [Path(__file__), LIB / "set_membership_fdi.py", LIB / "governor.py",
-          LIB / "manifest.py", RUNS]
+          LIB / "manifest.py", LIB / "campaign.py", RUNS]
 
 Scenario = list[tuple[int, int, int | None]]
 
@@ -356,55 +362,27 @@ def score_batch(design: FDIDesign, sim: FDISimulation, xbar: np.ndarray,
     return counts, per_instant
 
 
-def score_reference(design: FDIDesign, xbar: np.ndarray, ubar: np.ndarray,
-                    scenarios: list[Scenario], n_trials: int, rng: np.random.Generator | int,
-                    dwell: int, batch: int = BATCH, bar: tqdm | None = None) -> dict:
-    """Run ``n_trials`` closed-loop trials on one reference and count what happened.
+def score_chunk(rng: np.random.Generator, trials: np.ndarray, design: FDIDesign,
+                xbar: np.ndarray, ubar: np.ndarray, scenarios: list[Scenario], dwell: int,
+                separated: np.ndarray) -> tuple[dict, dict[str, np.ndarray]]:
+    """:func:`score_batch` of the consecutive trials ``trials`` (trial ``j`` runs scenario
+    ``j % len(scenarios)``), all drawn from ``rng``."""
+    T, S = ubar.shape[0], design.n_sensors
+    sim = simulate_fdi(design, xbar, ubar, fault_masks(scenarios, trials.size, T, S,
+                                                       int(trials[0])),
+                       rng=rng, n_trials=trials.size, noise="mixed", initial="random",
+                       dwell=dwell)
+    return score_batch(design, sim, xbar, separated)
 
-    Parameters
-    ----------
-    design : FDIDesign
-    xbar, ubar : ndarray, shapes (T + 1, n), (T, m)
-        The reference (must obey (2); checked by ``simulate_fdi``).
-    scenarios : list of list of (sensor, onset, end)
-        Trial ``j`` runs scenario ``j % len(scenarios)``.
-    n_trials : int
-    rng : numpy Generator or seed
-    dwell : int
-        Extra exclusion of a flagged estimator (see ``simulate_fdi``).
-    batch : int
-        Trials simulated together.
-    bar : tqdm, optional
-        Progress bar advanced by the number of trials.
 
-    Returns
-    -------
-    dict
-        The summed counts of :func:`score_batch` (``false_alarms``, ``missed_detections``,
-        ``missed_where_separated`` / ``missed_where_not_separated``, ``max_delay``,
-        ``delay_histogram``, ``ambiguous_*``, ...), and ``per_instant``: numbers of fast
-        sensor-instants ``tau <= k < T`` tested, with a false alarm, with a missed detection
-        (split by (17)), and with an ambiguous residual.
-    """
-    if n_trials < 1 or batch < 1:
-        raise ValueError(f"n_trials and batch must be >= 1; got {n_trials}, {batch}")
-    if not scenarios:
-        raise ValueError("need at least one scenario")
-    rng = np.random.default_rng(rng)
-    xbar = np.asarray(xbar, dtype=float)
-    ubar = np.asarray(ubar, dtype=float)
-    T, S, tau = ubar.shape[0], design.n_sensors, design.tau
-    separated = separated_instants(design, xbar, ubar)
+def summarise(parts: list[tuple[dict, dict[str, np.ndarray]]], separated: np.ndarray, T: int,
+              tau: int, dwell: int, n_scenarios: int) -> dict:
+    """Sum the chunks' counts (in trial order) and add the per-instant summary."""
     total, acc = None, None
-    for start in range(0, n_trials, batch):
-        n = min(batch, n_trials - start)
-        sim = simulate_fdi(design, xbar, ubar, fault_masks(scenarios, n, T, S, start), rng=rng,
-                           n_trials=n, noise="mixed", initial="random", dwell=dwell)
-        counts, inst = score_batch(design, sim, xbar, separated)
+    for counts, inst in parts:
         total = merge(total, counts)
         acc = inst if acc is None else {k: acc[k] + v for k, v in inst.items()}
-        if bar is not None:
-            bar.update(n)
+    S = separated.shape[1]
     sep = separated[tau:T]
     fa, md = acc["false_alarms"][tau:] > 0, acc["missed"][tau:] > 0
     tested = acc["faulty_tests"][tau:] > 0
@@ -423,13 +401,85 @@ def score_reference(design: FDIDesign, xbar: np.ndarray, ubar: np.ndarray,
                                        for s in range(S)],
     }
     total["dwell"] = int(dwell)
-    total["scenarios"] = len(scenarios)
+    total["scenarios"] = n_scenarios
     return total
 
 
-def reference_seed(name: str) -> np.random.Generator:
-    """A generator for one reference, independent of which other references exist."""
-    return np.random.default_rng([SEED, zlib.crc32(name.encode())])
+def _check(n_trials: int, batch: int, scenarios: list[Scenario]) -> None:
+    if n_trials < 1 or batch < 1:
+        raise ValueError(f"n_trials and batch must be >= 1; got {n_trials}, {batch}")
+    if not scenarios:
+        raise ValueError("need at least one scenario")
+
+
+def score_reference(design: FDIDesign, xbar: np.ndarray, ubar: np.ndarray,
+                    scenarios: list[Scenario], n_trials: int, rng: np.random.Generator | int,
+                    dwell: int, batch: int = BATCH, bar: tqdm | None = None) -> dict:
+    """Run ``n_trials`` closed-loop trials on one reference, in this process, and count what
+    happened (:func:`reference_campaign` runs the same count on the campaign runner).
+
+    Parameters
+    ----------
+    design : FDIDesign
+    xbar, ubar : ndarray, shapes (T + 1, n), (T, m)
+        The reference (must obey (2); checked by ``simulate_fdi``).
+    scenarios : list of list of (sensor, onset, end)
+        Trial ``j`` runs scenario ``j % len(scenarios)``.
+    n_trials : int
+    rng : numpy Generator or seed
+        Drawn from batch after batch.
+    dwell : int
+        Extra exclusion of a flagged estimator (see ``simulate_fdi``).
+    batch : int
+        Trials simulated together.
+    bar : tqdm, optional
+        Progress bar advanced by the number of trials.
+
+    Returns
+    -------
+    dict
+        The summed counts of :func:`score_batch` (``false_alarms``, ``missed_detections``,
+        ``missed_where_separated`` / ``missed_where_not_separated``, ``max_delay``,
+        ``delay_histogram``, ``ambiguous_*``, ...), and ``per_instant``: numbers of fast
+        sensor-instants ``tau <= k < T`` tested, with a false alarm, with a missed detection
+        (split by (17)), and with an ambiguous residual.
+    """
+    _check(n_trials, batch, scenarios)
+    rng = np.random.default_rng(rng)
+    xbar = np.asarray(xbar, dtype=float)
+    ubar = np.asarray(ubar, dtype=float)
+    separated = separated_instants(design, xbar, ubar)
+    parts = []
+    for start in range(0, n_trials, batch):
+        trials = np.arange(start, min(start + batch, n_trials))
+        parts.append(score_chunk(rng, trials, design, xbar, ubar, scenarios, dwell, separated))
+        if bar is not None:
+            bar.update(trials.size)
+    return summarise(parts, separated, ubar.shape[0], design.tau, dwell, len(scenarios))
+
+
+def reference_campaign(runner: CampaignRunner, name: str, design: FDIDesign, xbar: np.ndarray,
+                       ubar: np.ndarray, scenarios: list[Scenario], n_trials: int,
+                       dwell: int, batch: int = BATCH) -> dict:
+    """:func:`score_reference` as the campaign ``reference-<name>`` of ``runner``: chunks of
+    ``batch`` trials, chunk ``c`` seeded by ``SeedSequence((SEED, crc32(name)), spawn_key=(c,))``
+    (:func:`reference_seed_words`)."""
+    _check(n_trials, batch, scenarios)
+    xbar = np.asarray(xbar, dtype=float)
+    ubar = np.asarray(ubar, dtype=float)
+    separated = separated_instants(design, xbar, ubar)
+    fn = functools.partial(score_chunk, design=design, xbar=xbar, ubar=ubar,
+                           scenarios=scenarios, dwell=dwell, separated=separated)
+    res = runner.run(f"reference-{name}", fn, n_trials, seed=reference_seed_words(name),
+                     chunk_size=batch, inputs=INPUTS[:-1],
+                     params={"xbar": xbar, "ubar": ubar, "scenarios": scenarios,
+                             "dwell": dwell})
+    return summarise(res.chunks, separated, ubar.shape[0], design.tau, dwell, len(scenarios))
+
+
+def reference_seed_words(name: str) -> tuple[int, int]:
+    """The campaign seed of one reference, independent of which other references exist."""
+    return SEED, zlib.crc32(name.encode())
 
 
 # ----------------------------------------------------------------------------- main
@@ -437,6 +487,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "data" / "governor")
     parser.add_argument("--runs", type=Path, default=RUNS, help="runs.json of governor_run")
+    parser.add_argument("--store", type=Path, default=ROOT / "build" / "campaigns",
+                        help="folder of finished chunks (resume); FTCBOOK_DASK_SCHEDULER picks "
+                        "the scheduler (unset: local cluster, sync: in process, or an address)")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     design = paper_design()
@@ -457,7 +510,7 @@ def main(argv: list[str] | None = None) -> int:
                   "rule": "max recovery steps over all repaired faults + tau - 1"},
         "governor_settings": settings, "references": {},
     }
-    with tqdm(total=TRIALS * len(refs), desc="fdi loop trials", unit="trial") as bar:
+    with CampaignRunner(store=args.store / "governor_fdi_loop") as runner:
         for name, (xb, ub) in refs.items():
             source = ("circle_slow_reference + SlowModel.fast_reference" if name == "ideal"
                       else f"runs.json runs[{name!r}]")
@@ -465,8 +518,7 @@ def main(argv: list[str] | None = None) -> int:
             if name == "ideal":
                 sep["matches_runs_json"] = (sep["violating_instants"]
                                             == runs["ideal_reference"]["violating_instants"])
-            counts = score_reference(design, xb, ub, scen[name], TRIALS, reference_seed(name),
-                                     dwell, bar=bar)
+            counts = reference_campaign(runner, name, design, xb, ub, scen[name], TRIALS, dwell)
             result["references"][name] = {"source": source, "separation": sep,
                                           "counts": counts}
     result["summary"] = {

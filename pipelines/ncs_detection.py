@@ -14,8 +14,13 @@ For each threshold J the alarm is ``|r(k)| > J`` with ``r`` of eq. (9) (known at
 Reported per threshold: the per-sample false-alarm rate before the fault, the probability of at
 least one false alarm in the ``K_FAULT - K_SETTLE`` healthy samples, the detection probability
 within the horizon and the mean detection delay (samples after the fault onset, plus the tau
-samples the residual waits for ``y(k)``). Vectorised over runs; the batch simulator is checked
-against :func:`ftcbook.ncs_observer.simulate` on the first run.
+samples the residual waits for ``y(k)``). Each (sigma, fault) case is a campaign of
+:class:`ftcbook.campaign.CampaignRunner` (local Dask cluster by default, ``FTCBOOK_DASK_SCHEDULER``
+for a scheduler address or ``sync``): chunks of ``CHUNK`` runs, vectorised over the runs, chunk
+``c`` seeded from ``(SEED, crc32(case))`` and ``c``, each returning integer counts summed in run
+order, so the artifact does not depend on the number of workers. The batch simulator is checked
+against :func:`ftcbook.ncs_observer.simulate` on the first run of every case. Finished chunks are
+kept under ``--store`` (default ``build/campaigns/ncs_detection``).
 
     python pipelines/ncs_detection.py --out data/ncs
 """
@@ -23,22 +28,27 @@ against :func:`ftcbook.ncs_observer.simulate` on the first run.
 from __future__ import annotations
 
 import argparse
+import functools
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
 from scipy.signal import place_poles
-from tqdm import tqdm
 
 from ftcbook import ncs_observer as no
+from ftcbook.campaign import CampaignRunner
 from ftcbook.eigenstructure import decoupled_observer
 from ftcbook.manifest import write_json, write_manifest
 
 ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "lib" / "ftcbook"
-INPUTS = [Path(__file__), LIB / "ncs_observer.py", LIB / "eigenstructure.py"]
+INPUTS = [Path(__file__), LIB / "ncs_observer.py", LIB / "eigenstructure.py",
+          LIB / "campaign.py"]
 SEED = 2004
 RUNS = 20000
+CHUNK = 5000
+"""Runs per chunk of the campaign runner."""
 K = 60
 K_FAULT = 30
 K_SETTLE = 5
@@ -94,30 +104,63 @@ def batch_residual(plant: no.SampledPlant, Q, F, Kc, d, f, v) -> np.ndarray:
     return r
 
 
-def scores(r: np.ndarray) -> dict[str, list[float]]:
-    """False-alarm and detection statistics of ``|r| > J`` for every threshold J."""
-    healthy = np.abs(r[:, K_SETTLE:K_FAULT])
-    faulty = np.abs(r[:, K_FAULT:])
-    out = {"false_alarm_rate": [], "false_alarm_probability": [], "detection_probability": [],
-           "mean_delay": []}
-    for J in THRESHOLDS:
-        out["false_alarm_rate"].append(float(np.mean(healthy > J)))
-        out["false_alarm_probability"].append(float(np.mean(np.any(healthy > J, axis=1))))
-        hit = faulty > J
-        detected = np.any(hit, axis=1)
-        out["detection_probability"].append(float(np.mean(detected)))
-        delay = np.argmax(hit, axis=1)[detected] + TAU
-        out["mean_delay"].append(float(np.mean(delay)) if delay.size else float("nan"))
-    return out
+def counts(r: np.ndarray) -> dict[str, np.ndarray]:
+    """Integer counts, per threshold J, behind the statistics of ``|r| > J`` (:func:`scores`)."""
+    healthy = np.abs(r[:, K_SETTLE:K_FAULT])[:, :, None] > THRESHOLDS  # (R, samples, J)
+    hit = np.abs(r[:, K_FAULT:])[:, :, None] > THRESHOLDS
+    detected = np.any(hit, axis=1)  # (R, J)
+    delay = np.argmax(hit, axis=1) + TAU
+    return {"runs": np.array(r.shape[0]), "healthy_alarms": healthy.sum(axis=(0, 1)),
+            "runs_with_false_alarm": np.any(healthy, axis=1).sum(axis=0),
+            "detected": detected.sum(axis=0), "delay_sum": np.where(detected, delay, 0).sum(axis=0)}
+
+
+def scores(parts: list[dict[str, np.ndarray]]) -> dict[str, list[float]]:
+    """False-alarm and detection statistics of ``|r| > J`` for every threshold J, from the
+    :func:`counts` of all chunks."""
+    tot = {k: sum(p[k] for p in parts) for k in parts[0]}
+    runs = int(tot["runs"])
+    det = tot["detected"]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_delay = np.where(det > 0, tot["delay_sum"] / det, np.nan)
+    return {"false_alarm_rate": (tot["healthy_alarms"] / (runs * (K_FAULT - K_SETTLE))).tolist(),
+            "false_alarm_probability": (tot["runs_with_false_alarm"] / runs).tolist(),
+            "detection_probability": (det / runs).tolist(),
+            "mean_delay": mean_delay.tolist()}
+
+
+def case_chunk(rng: np.random.Generator, trials: np.ndarray, plant: no.SampledPlant,
+               obs: dict[str, tuple[np.ndarray, np.ndarray]], Kc: np.ndarray, sigma: float,
+               fault: str) -> tuple[dict[str, dict[str, np.ndarray]], float | None]:
+    """:func:`counts` of every observer on the runs ``trials`` of one case; the chunk holding
+    run 0 also checks the batch loop against :func:`ftcbook.ncs_observer.simulate` on it."""
+    R = trials.size
+    d = rng.uniform(-1.0, 1.0, (R, K, 1))
+    v = sigma * rng.standard_normal((R, K, 2))
+    f = np.zeros((R, K, 2))
+    f[:, K_FAULT:, 0 if fault == "sensor" else 1] = AMPLITUDE
+    out, err = {}, None
+    for name, (Q, F) in obs.items():
+        r = batch_residual(plant, Q, F, Kc, d, f, v)
+        if err is None and trials[0] == 0:  # the batch loop must agree with the simulator
+            sim = no.simulate(plant, F, Q, TAU, np.zeros((K, 1)), d[0], f[0], noise=v[0],
+                              feedback=Kc)
+            err = float(np.max(np.abs(sim.r[:, 0] - r[0])))
+            if err > 1e-9:
+                raise RuntimeError(f"batch residual differs from simulate() by {err:.2e}")
+        out[name] = counts(r)
+    return out, err
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the study and write ``detection.json`` and the manifest."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "data" / "ncs")
+    ap.add_argument("--store", type=Path, default=ROOT / "build" / "campaigns",
+                    help="folder of finished chunks (resume); FTCBOOK_DASK_SCHEDULER picks "
+                    "the scheduler (unset: local cluster, sync: in process, or an address)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    rng = np.random.default_rng(SEED)
     plant = example_plant()
     obs = observers(plant)
     Kc = controller(plant)
@@ -126,24 +169,23 @@ def main(argv: list[str] | None = None) -> int:
               "free_eigenvalue": FREE_EIGENVALUE, "disturbance": "uniform [-1, 1]",
               "observers": {k: {"Q": Q, "F": F} for k, (Q, F) in obs.items()}, "cases": []}
     cases = [(s, fault) for s in SIGMAS for fault in ("sensor", "actuator")]
-    checked = False
-    for sigma, fault in tqdm(cases, desc="ncs detection", unit="case"):
-        d = rng.uniform(-1.0, 1.0, (RUNS, K, 1))
-        v = sigma * rng.standard_normal((RUNS, K, 2))
-        f = np.zeros((RUNS, K, 2))
-        f[:, K_FAULT:, 0 if fault == "sensor" else 1] = AMPLITUDE
-        for name, (Q, F) in obs.items():
-            r = batch_residual(plant, Q, F, Kc, d, f, v)
-            if not checked:  # the batch loop must agree with the library simulator
-                sim = no.simulate(plant, F, Q, TAU, np.zeros((K, 1)), d[0], f[0], noise=v[0],
-                                  feedback=Kc)
-                err = float(np.max(np.abs(sim.r[:, 0] - r[0])))
-                if err > 1e-9:
-                    raise RuntimeError(f"batch residual differs from simulate() by {err:.2e}")
-                result["batch_check_max_error"] = err
-                checked = True
-            result["cases"].append({"sigma": sigma, "fault": fault, "observer": name,
-                                    **scores(r)})
+    errors = []
+    with CampaignRunner(store=args.store / "ncs_detection") as runner:
+        for sigma, fault in cases:
+            case = f"{fault}-sigma{sigma:g}"
+            fn = functools.partial(case_chunk, plant=plant, obs=obs, Kc=Kc, sigma=sigma,
+                                   fault=fault)
+            res = runner.run(case, fn, RUNS, seed=(SEED, zlib.crc32(case.encode())),
+                             chunk_size=CHUNK, inputs=INPUTS,
+                             params={"K": K, "K_FAULT": K_FAULT, "K_SETTLE": K_SETTLE,
+                                     "AMPLITUDE": AMPLITUDE, "THRESHOLDS": THRESHOLDS,
+                                     "TAU": TAU, "FREE_EIGENVALUE": FREE_EIGENVALUE})
+            errors += [e for _, e in res.chunks if e is not None]
+            for name in obs:
+                result["cases"].append({"sigma": sigma, "fault": fault, "observer": name,
+                                        **scores([part[name] for part, _ in res.chunks])})
+    result["batch_check_max_error"] = max(errors)
+    result["chunk_size"] = CHUNK
     path = write_json(args.out / "detection.json", result)
     write_manifest(args.out, "ncs_detection", inputs=INPUTS, artifacts=[path], seed=SEED)
     print(f"wrote {path} ({len(result['cases'])} cases x {RUNS} runs, "
