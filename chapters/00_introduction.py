@@ -550,6 +550,10 @@ print("versions recorded in new manifests:", ", ".join(f"{k} {v[k]}" for k in so
 #
 # ### Works the sources cite, or the chapters name
 #
+# Authors, titles and years follow the sources' reference lists where the scans are legible.
+# Volume and page numbers that the scans do not print were added by us from the published
+# record; check them against the publisher before citing.
+#
 # Sets, invariance and set-based fault diagnosis (chapters 1–2):
 #
 # - <a id="ref-blanchini1999"></a>F. Blanchini, "Set invariance in control", *Automatica*
