@@ -72,7 +72,7 @@ verify: $(STAMP)  ## re-run the deterministic pipelines into a temp dir and comp
 	@tmp=$$(mktemp -d); status=0; \
 	for m in $(MANIFESTS); do \
 	  name=$$(basename $$m .manifest.json); store=""; \
-	  grep -q -- --store pipelines/$$name.py && store="--store $$tmp/store-$$name"; \
+	  grep -q add_store_argument pipelines/$$name.py && store="--store $$tmp/store-$$name"; \
 	  $(PY) pipelines/$$name.py --out $$tmp/$$name $$store >/dev/null || status=1; \
 	  $(PY) -m ftcbook.manifest compare $$m $$tmp/$$name/$$name.manifest.json || status=1; \
 	done; rm -rf $$tmp; exit $$status

@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ftcbook import governor_example as ex
-from ftcbook.campaign import CampaignRunner
+from ftcbook.campaign import CampaignRunner, add_store_argument
 from ftcbook.lifted import (
     ThetaNotInvertible,
     delayed_loop_spectral_radius,
@@ -244,9 +244,7 @@ def design_summary(design: FDIDesign) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "data" / "fdi")
-    parser.add_argument("--store", type=Path, default=ROOT / "build" / "campaigns",
-                        help="folder of finished chunks (resume); FTCBOOK_DASK_SCHEDULER picks "
-                        "the scheduler (unset: local cluster, sync: in process, or an address)")
+    add_store_argument(parser, ROOT / "build" / "campaigns")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     design = paper_design(eps=EPS, verify_tracking=True)

@@ -45,7 +45,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ftcbook import governor_example as ex
-from ftcbook.campaign import CampaignRunner
+from ftcbook.campaign import CampaignRunner, add_store_argument
 from ftcbook.governor import circle_slow_reference, slow_model
 from ftcbook.manifest import read_json, write_json, write_manifest
 from ftcbook.set_membership_fdi import (
@@ -487,9 +487,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "data" / "governor")
     parser.add_argument("--runs", type=Path, default=RUNS, help="runs.json of governor_run")
-    parser.add_argument("--store", type=Path, default=ROOT / "build" / "campaigns",
-                        help="folder of finished chunks (resume); FTCBOOK_DASK_SCHEDULER picks "
-                        "the scheduler (unset: local cluster, sync: in process, or an address)")
+    add_store_argument(parser, ROOT / "build" / "campaigns")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     design = paper_design()

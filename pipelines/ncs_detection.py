@@ -37,7 +37,7 @@ import numpy as np
 from scipy.signal import place_poles
 
 from ftcbook import ncs_observer as no
-from ftcbook.campaign import CampaignRunner
+from ftcbook.campaign import CampaignRunner, add_store_argument
 from ftcbook.eigenstructure import decoupled_observer
 from ftcbook.manifest import write_json, write_manifest
 
@@ -156,9 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the study and write ``detection.json`` and the manifest."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "data" / "ncs")
-    ap.add_argument("--store", type=Path, default=ROOT / "build" / "campaigns",
-                    help="folder of finished chunks (resume); FTCBOOK_DASK_SCHEDULER picks "
-                    "the scheduler (unset: local cluster, sync: in process, or an address)")
+    add_store_argument(ap, ROOT / "build" / "campaigns")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     plant = example_plant()

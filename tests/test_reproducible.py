@@ -30,7 +30,7 @@ def test_clean_rerun_reproduces_the_committed_artifacts(name, tmp_path):
     else:
         extra = []
     script = ROOT / "pipelines" / f"{name}.py"
-    if "--store" in script.read_text():   # a resumable campaign: start from an empty store
+    if "add_store_argument" in script.read_text():   # resumable campaign: empty store
         extra += ["--store", str(tmp_path / "store")]
     proc = subprocess.run([sys.executable, str(script), "--out", str(out), *extra], cwd=ROOT,
                           capture_output=True, text=True)

@@ -78,6 +78,13 @@ class CampaignResult:
         return chunk_trials(self.n_trials, self.chunk_size, chunk)
 
 
+def add_store_argument(parser: Any, default: Path) -> None:
+    """Give a campaign pipeline's ``argparse`` parser its ``--store`` option (resume folder)."""
+    parser.add_argument("--store", type=Path, default=default,
+                        help=f"folder of finished chunks (resume); {ENV_SCHEDULER} picks the "
+                        "scheduler (unset: local cluster, sync: in process, or an address)")
+
+
 def scheduler_address(scheduler: str | None = None) -> str:
     """Where to run: ``scheduler`` if given, else ``$FTCBOOK_DASK_SCHEDULER``, else ``local``.
 
