@@ -71,9 +71,9 @@ bench: $(STAMP)  ## re-run every benchmark pipeline now (the book's own build ti
 verify: $(STAMP)  ## re-run the deterministic pipelines into a temp dir and compare with the manifests
 	@tmp=$$(mktemp -d); status=0; \
 	for m in $(MANIFESTS); do \
-	  name=$$(basename $$m .manifest.json); store=""; \
-	  grep -q add_store_argument pipelines/$$name.py && store="--store $$tmp/store-$$name"; \
-	  $(PY) pipelines/$$name.py --out $$tmp/$$name $$store >/dev/null || status=1; \
+	  name=$$(basename $$m .manifest.json); \
+	  FTCBOOK_CAMPAIGN_STORE=$$tmp/store $(PY) pipelines/$$name.py --out $$tmp/$$name \
+	    >/dev/null || status=1; \
 	  $(PY) -m ftcbook.manifest compare $$m $$tmp/$$name/$$name.manifest.json || status=1; \
 	done; rm -rf $$tmp; exit $$status
 

@@ -192,3 +192,19 @@ def test_scheduler_from_environment(monkeypatch):
     assert scheduler_address("tcp://h:1") == "tcp://h:1"
     res = run_campaign("t", draws, 23, seed=7, chunk_size=5, progress=False)
     assert np.array_equal(stacked(res), stacked(sync_run()))
+
+
+def test_store_option_defaults_to_the_environment(monkeypatch, tmp_path):
+    import argparse
+
+    from ftcbook.campaign import ENV_STORE, add_store_argument
+
+    monkeypatch.delenv(ENV_STORE, raising=False)
+    p = argparse.ArgumentParser()
+    add_store_argument(p, tmp_path / "default")
+    assert p.parse_args([]).store == tmp_path / "default"
+    monkeypatch.setenv(ENV_STORE, str(tmp_path / "env"))
+    p = argparse.ArgumentParser()
+    add_store_argument(p, tmp_path / "default")
+    assert p.parse_args([]).store == tmp_path / "env"
+    assert p.parse_args(["--store", "x"]).store.name == "x"

@@ -14,7 +14,12 @@ from ftcbook import book
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "build" / "test-html"
 CHAPTERS = book.chapters()
-NUMBERED: dict[str, tuple[int, int]] = {}
+
+
+def numbered(page: Path) -> tuple[int, int]:
+    """The numbered figures and tables of a rendered page (read from its anchors)."""
+    text = page.read_text()
+    return text.count('class="fig-number"'), text.count('<table id="table-')
 
 
 @pytest.fixture(scope="module")
@@ -31,9 +36,8 @@ def site():
 def test_chapter_executes(chapter, site):
     page = site / f"{chapter.stem}.html"
     page.unlink(missing_ok=True)
-    NUMBERED[chapter.stem] = book.render(
-        book.execute(chapter.path, timeout=600, claims_dir=site / "claims"), page,
-        chapter.number)
+    book.render(book.execute(chapter.path, timeout=600, claims_dir=site / "claims"), page,
+                chapter.number)
     assert page.stat().st_size > 0
 
 
@@ -48,7 +52,8 @@ def test_pages_in_browser(site):
         pytest.fail(f"chapters not rendered (their execution tests failed or were deselected): "
                     f"{missing}")
     book.write_claims_page(CHAPTERS, site / "claims", site)
-    book.write_index(CHAPTERS, site, claims_page=True, numbered=NUMBERED)
+    counts = {c.stem: numbered(site / f"{c.stem}.html") for c in CHAPTERS}
+    book.write_index(CHAPTERS, site, claims_page=True, numbered=counts)
     pages = ["index.html", "claims.html", *(f"{c.stem}.html" for c in CHAPTERS)]
     driver = chromium_driver()
     try:
@@ -61,11 +66,11 @@ def test_pages_in_browser(site):
     by_page = {r.page: r for r in reports}
     assert by_page["index.html"].links >= len(CHAPTERS) + 1
     assert by_page["index.html"].links >= len(CHAPTERS) + 1 + sum(
-        f + t for f, t in NUMBERED.values())
+        f + t for f, t in counts.values())
     for c in CHAPTERS:
         r = by_page[f"{c.stem}.html"]
         if c.has_claims:
             assert r.math_rendered > 0 and r.images > 0, (c.stem, r)
         # every output figure is numbered (an animation's player frame is an image, not one)
-        n_fig = NUMBERED.get(c.stem, (0, 0))[0]
+        n_fig = counts[c.stem][0]
         assert 0 < n_fig <= r.images if c.has_claims else n_fig <= r.images, (c.stem, n_fig)

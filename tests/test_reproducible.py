@@ -5,12 +5,14 @@ The long pipelines (the governor's full turn, the workspace grids) are compared 
 itself; the SCIP baselines are not deterministic (a wall-clock time limit) and are not compared.
 """
 
+import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
+from ftcbook.campaign import ENV_STORE
 from ftcbook.manifest import compare, stale_inputs
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -30,9 +32,8 @@ def test_clean_rerun_reproduces_the_committed_artifacts(name, tmp_path):
     else:
         extra = []
     script = ROOT / "pipelines" / f"{name}.py"
-    if "add_store_argument" in script.read_text():   # resumable campaign: empty store
-        extra += ["--store", str(tmp_path / "store")]
+    env = {**os.environ, ENV_STORE: str(tmp_path / "store")}   # campaigns start from nothing
     proc = subprocess.run([sys.executable, str(script), "--out", str(out), *extra], cwd=ROOT,
-                          capture_output=True, text=True)
+                          capture_output=True, text=True, env=env)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert compare(committed, out / f"{name}.manifest.json") == []

@@ -40,6 +40,9 @@ ENV_SCHEDULER = "FTCBOOK_DASK_SCHEDULER"
 """Environment variable choosing where campaigns run: unset/``local``, ``sync`` or an address."""
 SYNC = "sync"
 LOCAL = "local"
+ENV_STORE = "FTCBOOK_CAMPAIGN_STORE"
+"""Environment variable overriding the pipelines' default store folder (``make verify`` and the
+reproducibility test point it at an empty folder, so their re-runs compute every chunk)."""
 STORE_VERSION = 1
 """Format of the stored chunks; bumping it invalidates every store."""
 
@@ -79,10 +82,13 @@ class CampaignResult:
 
 
 def add_store_argument(parser: Any, default: Path) -> None:
-    """Give a campaign pipeline's ``argparse`` parser its ``--store`` option (resume folder)."""
-    parser.add_argument("--store", type=Path, default=default,
-                        help=f"folder of finished chunks (resume); {ENV_SCHEDULER} picks the "
-                        "scheduler (unset: local cluster, sync: in process, or an address)")
+    """Give a campaign pipeline's ``argparse`` parser its ``--store`` option (resume folder),
+    defaulting to ``$FTCBOOK_CAMPAIGN_STORE`` when set, else to ``default``."""
+    env = os.environ.get(ENV_STORE, "").strip()
+    parser.add_argument("--store", type=Path, default=Path(env) if env else default,
+                        help=f"folder of finished chunks (resume; default ${ENV_STORE} or "
+                        f"{default}); {ENV_SCHEDULER} picks the scheduler (unset: local "
+                        "cluster, sync: in process, or an address)")
 
 
 def scheduler_address(scheduler: str | None = None) -> str:
