@@ -4,7 +4,7 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-LIB := $(wildcard lib/ftcbook/*.py)
+LIB := $(shell find lib/ftcbook -name "*.py")
 export MPLBACKEND := Agg
 
 # Deterministic pipelines (compared by `make verify`) and benchmark pipelines (timed, not compared).
@@ -37,7 +37,7 @@ $(STAMP): environment-requirements.txt pyproject.toml
 # manifest (file times alone say nothing on a fresh clone).
 .SECONDEXPANSION:
 data/%.manifest.json: pipelines/$$(notdir $$*).py $(LIB) $(STAMP)
-	@if $(PY) -m ftcbook.manifest stale $@; then \
+	@if $(PY) -m ftcbook.book.manifest stale $@; then \
 	  $(PY) pipelines/$(notdir $*).py --out $(dir $@); \
 	else echo "$@: inputs unchanged"; touch $@; fi
 
@@ -45,7 +45,7 @@ data/%.manifest.json: pipelines/$$(notdir $$*).py $(LIB) $(STAMP)
 data/governor/governor_fdi_loop.manifest.json: data/governor/governor_run.manifest.json
 
 book: $(STAMP) pipelines  ## create .venv if needed, run changed pipelines, execute and render the book
-	$(PY) -m ftcbook.book --out build/html
+	$(PY) -m ftcbook.book.build --out build/html
 
 test: $(STAMP) lint browser  ## lint, library unit tests, one test per chapter, pages in Chromium
 	$(PY) -m pytest -q tests
@@ -74,7 +74,7 @@ verify: $(STAMP)  ## re-run the deterministic pipelines into a temp dir and comp
 	  name=$$(basename $$m .manifest.json); \
 	  FTCBOOK_CAMPAIGN_STORE=$$tmp/store $(PY) pipelines/$$name.py --out $$tmp/$$name \
 	    >/dev/null || status=1; \
-	  $(PY) -m ftcbook.manifest compare $$m $$tmp/$$name/$$name.manifest.json || status=1; \
+	  $(PY) -m ftcbook.book.manifest compare $$m $$tmp/$$name/$$name.manifest.json || status=1; \
 	done; rm -rf $$tmp; exit $$status
 
 clean:  ## remove the rendered book and caches (keeps .venv and data/)

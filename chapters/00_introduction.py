@@ -66,8 +66,8 @@ import numpy as np
 from IPython.display import Markdown, display
 
 import ftcbook
-from ftcbook import book
-from ftcbook.manifest import stale_inputs, versions
+from ftcbook.book import build as book
+from ftcbook.book.manifest import stale_inputs, versions
 
 ROOT = book.ROOT
 CHAPTERS = book.chapters()
@@ -107,7 +107,7 @@ display(Markdown(
 # Each chapter rebuilds one part of one source, keeps its equation and figure numbers, and adds
 # what the source leaves out: a solver where it says "can be solved", a test where it says
 # "it can be seen", a closed-loop fault scenario where it shows none. The table is generated
-# from the chapters' own titles and summaries (`ftcbook.book.chapters()`) joined with a
+# from the chapters' own titles and summaries (`ftcbook.book.build.chapters()`) joined with a
 # hand-written map from each chapter to its source; a chapter added without a row here makes
 # this page fail. The last column says, in a few words, what the chapter found; the chapter's
 # claims table has the numbers.
@@ -348,7 +348,7 @@ table(["symbol", "meaning", "chapter"],
 # **Other targets** (`make help` lists them): `make pipelines` re-runs the pipelines whose
 # inputs changed; `make bench` re-runs every benchmark pipeline now; `make verify` re-runs the
 # deterministic pipelines into a temporary folder and compares their artifacts with the
-# committed manifests (`python -m ftcbook.manifest compare`); `make clean` removes the rendered
+# committed manifests (`python -m ftcbook.book.manifest compare`); `make clean` removes the rendered
 # book and the caches but keeps `.venv` and `data/` (`make distclean` also removes `.venv`).
 #
 # **Layout.**
@@ -367,7 +367,7 @@ table(["symbol", "meaning", "chapter"],
 # seed, and the versions of Python and of the packages that shape the numbers (Drake, Pinocchio,
 # numpy, scipy, cvxpy, CasADi, python-control, Clarabel, HiGHS, SCIP). In the Makefile a
 # manifest depends on its script and on the library files; when `make` finds one of them newer,
-# it first asks `python -m ftcbook.manifest stale <manifest>`, which compares the recorded hashes
+# it first asks `python -m ftcbook.book.manifest stale <manifest>`, which compares the recorded hashes
 # and versions with the current ones, and re-runs the pipeline only if they differ (otherwise it
 # touches the manifest). File times alone would say nothing on a fresh clone; the hashes do.
 #
@@ -515,7 +515,7 @@ print("versions recorded in new manifests:", ", ".join(f"{k} {v[k]}" for k in so
 #    `assert` on our value behind each, then `display(Markdown(claims.markdown()))` — and a
 #    short list of what the chapter adds.
 # 4. Anything that takes more than about a minute goes in `pipelines/<name>.py`: an `--out`
-#    argument, fixed seeds, results written with `ftcbook.manifest.write_json`, and a manifest
+#    argument, fixed seeds, results written with `ftcbook.book.manifest.write_json`, and a manifest
 #    from `write_manifest` naming every input. Add the manifest to `MANIFESTS` in the Makefile
 #    (or `BENCH_MANIFESTS` for timings), and read the results in the chapter with
 #    `read_json("data/<folder>/<file>.json", "pipelines")`.

@@ -22,17 +22,17 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
-from ftcbook import governor_example as ex
-from ftcbook import lifted
-from ftcbook import set_membership_fdi as fdi
-from ftcbook.claims import ClaimsTable
-from ftcbook.delayed_feedback import (
+from ftcbook.book.claims import ClaimsTable
+from ftcbook.book.manifest import read_json
+from ftcbook.fdi import example as ex
+from ftcbook.fdi import lifted
+from ftcbook.fdi import set_membership_fdi as fdi
+from ftcbook.fdi.delayed_feedback import (
     InfeasibleDesign,
     lmi_delayed_feedback,
     minimise_delayed_loop_radius,
 )
-from ftcbook.invariance import homothetic_rpi
-from ftcbook.manifest import read_json
+from ftcbook.sets.invariance import homothetic_rpi
 
 claims = ClaimsTable("paper")  # the "claims checked" table, filled as claims are proved
 claim = claims.add
@@ -410,7 +410,7 @@ claim("zonotope mRPI at least 10x faster than vertex enumeration", "our target",
 # sensor lost alone at several onsets and for several durations, pairs of sensors, on a circle
 # that keeps the separation (16) at every sample — and then on a slower circle that violates it,
 # and with the paper's switch without a dwell. The trials run in chunks of 500 on the book's
-# campaign runner (`ftcbook.campaign`, on Dask: a local cluster, a scheduler named by
+# campaign runner (`ftcbook.book.campaign`, on Dask: a local cluster, a scheduler named by
 # `FTCBOOK_DASK_SCHEDULER`, or in process), each chunk seeded from the campaign seed and its
 # index, so the counts below do not depend on how many workers computed them.
 

@@ -22,11 +22,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
-from ftcbook import governor as gv
-from ftcbook import governor_example as ex
-from ftcbook import set_membership_fdi as fdi
-from ftcbook.claims import ClaimsTable
-from ftcbook.manifest import read_json
+from ftcbook.book.claims import ClaimsTable
+from ftcbook.book.manifest import read_json
+from ftcbook.fdi import example as ex
+from ftcbook.fdi import set_membership_fdi as fdi
+from ftcbook.governor import governor as gv
 
 claims = ClaimsTable("paper")  # the "claims checked" table, filled as claims are proved
 claim = claims.add
@@ -128,7 +128,7 @@ claim("the ideal circle needs governing", "Sec. 4, Fig. 3", "implied",
 # - **SCIP** (baseline): the exact nonconvex step solved to global optimality, on a few steps.
 #
 # - **MPCC** (27), the paper's route: each inner LP replaced by its KKT system (306
-#   complementarity pairs a step), solved through the `ftcbook.mpcc` layer (checked on eight
+#   complementarity pairs a step), solved through the `ftcbook.mpcc.mpcc` layer (checked on eight
 #   MacMPEC problems) by the Scholtes relaxation under IPOPT and by SNOPT with Drake's native
 #   complementarity constraint (IPOPT refuses that constraint). Both run over the whole turn;
 #   every plan is re-checked by the LP (25). When the last relaxed NLP leaves a complementarity
@@ -301,7 +301,7 @@ assert amb["dual"] < amb["pointwise"] < ideal["violating_instants"] * 3
 # (observers, residual tests, switch with its recovery dwell) and loses each sensor in turn —
 # at onsets spread over the turn and right before every instant where (17) fails — in thousands
 # of trials with extreme and interior noise. Each reference is one campaign of the runner
-# `ftcbook.campaign` (chunks of trials on Dask workers, seeded per chunk, results combined in
+# `ftcbook.book.campaign` (chunks of trials on Dask workers, seeded per chunk, results combined in
 # trial order), so the counts are the same on one core or many.
 
 # %%

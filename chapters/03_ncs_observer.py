@@ -39,11 +39,11 @@ from IPython.display import Markdown, display
 from scipy.linalg import expm, logm
 from scipy.signal import place_poles
 
-from ftcbook import eigenstructure as es
-from ftcbook import model_matching as mm
-from ftcbook import ncs_observer as no
-from ftcbook.claims import ClaimsTable
-from ftcbook.manifest import read_json
+from ftcbook.book.claims import ClaimsTable
+from ftcbook.book.manifest import read_json
+from ftcbook.ncs import eigenstructure as es
+from ftcbook.ncs import model_matching as mm
+from ftcbook.ncs import observer as no
 
 claims = ClaimsTable("paper")
 claim = claims.add
@@ -504,7 +504,7 @@ claim("a P minimising (14) isolates the two faults", "Sec. 5, Step 4", "P found,
 # amplitude 1 at sample 30, and sweeps the threshold $J$ of the test $|r(k)| > J$ over 20 000
 # runs per case. "Not decoupled" uses the same $Q$ (so Step 1 holds) with a gain from plain pole
 # placement at $\{0.3, 0.35\}$ — the disturbance then leaks in through the dynamics. The runs
-# go through the book's campaign runner (`ftcbook.campaign`: chunks of 5 000 runs on Dask
+# go through the book's campaign runner (`ftcbook.book.campaign`: chunks of 5 000 runs on Dask
 # workers, each chunk seeded from the campaign seed and its index, counts summed in run order).
 
 # %%

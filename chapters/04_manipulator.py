@@ -38,20 +38,25 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import HTML, Markdown, display
 
-from ftcbook import kinematics as kin
-from ftcbook import multibody as mb
-from ftcbook import newton_euler as ne
-from ftcbook.arm import IRB120_LENGTHS, IRB120_MASSES, irb120_distributed, irb120_point_mass
-from ftcbook.claims import ClaimsTable
-from ftcbook.computed_torque import DOUBLE_INTEGRATOR, simulate
-from ftcbook.linear_design import (
+from ftcbook.arm import kinematics as kin
+from ftcbook.arm import multibody as mb
+from ftcbook.arm import newton_euler as ne
+from ftcbook.arm.computed_torque import DOUBLE_INTEGRATOR, simulate
+from ftcbook.arm.observers import full_order_observer, reduced_order_observer
+from ftcbook.arm.parameters import (
+    IRB120_LENGTHS,
+    IRB120_MASSES,
+    irb120_distributed,
+    irb120_point_mass,
+)
+from ftcbook.book.claims import ClaimsTable
+from ftcbook.book.manifest import read_json
+from ftcbook.control.linear_design import (
     controllability_matrix,
     observability_matrix,
     observer_gain,
     state_feedback_gain,
 )
-from ftcbook.manifest import read_json
-from ftcbook.observers import full_order_observer, reduced_order_observer
 
 claims = ClaimsTable("thesis")  # the "claims checked" table, filled as claims are proved
 claim = claims.add
@@ -453,7 +458,7 @@ claim("full-order converges faster than reduced-order", "Sec. 3.6", "yes (poles 
 # part) and check the prediction against the eigenvalues of the full closed loop's Jacobian.
 
 # %%
-from ftcbook.computed_torque import ClosedLoop, observer_stability_margin
+from ftcbook.arm.computed_torque import ClosedLoop, observer_stability_margin
 
 angles = np.radians(np.linspace(-180, 180, 121))
 Q2, Q3 = np.meshgrid(angles, angles, indexing="ij")
@@ -581,7 +586,7 @@ plt.close(fig)
 # from it.
 
 # %%
-from ftcbook.arm import ArmParameters
+from ftcbook.arm.parameters import ArmParameters
 
 cases = {"exact model": point,
          "masses +5 %": ArmParameters(point.lengths, 1.05 * point.masses, point.com,

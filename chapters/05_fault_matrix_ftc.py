@@ -35,9 +35,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
-from ftcbook import lyapunov_sdp as sdp
-from ftcbook.claims import ClaimsTable
-from ftcbook.fault_matrix import ThesisExample, Variant, simulate_example
+from ftcbook.book.claims import ClaimsTable
+from ftcbook.smc import lyapunov_sdp as sdp
+from ftcbook.smc.fault_matrix import ThesisExample, Variant, simulate_example
 
 claims = ClaimsTable("thesis")
 claim = claims.add
@@ -50,7 +50,7 @@ tsm = ex.tsm
 # Per axis, with $e_1 = x_1 - x_d$ and $e_2 = \dot e_1$, the manifold (4.5) is
 # $s = e_1 + \alpha_1 e_1^{\gamma_1} + \alpha_2 e_2^{\gamma_2}$ with $\gamma_1 > 2$ and
 # $1 < \gamma_2 < 2$ ratios of odd integers. Such powers of negative numbers are the real ones,
-# $\operatorname{sign}(e)|e|^\gamma$ (`ftcbook.signed_power`); their derivatives
+# $\operatorname{sign}(e)|e|^\gamma$ (`ftcbook.control.signed_power`); their derivatives
 # $\gamma|e|^{\gamma-1}$ have even numerators and are never negative. Setting $\dot s = 0$ gives
 # the equivalent control (4.7); the reaching term (4.8) adds $-(\beta_1 s^{\xi_1}+\beta_2
 # s^{\xi_2})$, $0<\xi_1<1<\xi_2$, divided by $\alpha_2\gamma_2|e_2|^{\gamma_2-1}$, which

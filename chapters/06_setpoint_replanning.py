@@ -35,22 +35,22 @@ import numpy as np
 from IPython.display import Markdown, display
 from scipy.integrate import solve_ivp
 
-from ftcbook import setpoint_replanning as sr
-from ftcbook.claims import ClaimsTable
-from ftcbook.discrete_tsm import (
+from ftcbook.book.claims import ClaimsTable
+from ftcbook.book.manifest import read_json
+from ftcbook.control.signed_power import signed_power
+from ftcbook.replanning import setpoint_replanning as sr
+from ftcbook.replanning.discrete_tsm import (
     DiscreteTSM,
     convergence_time_printed,
     reaching_band,
     reaching_limit,
     time_to_reach,
 )
-from ftcbook.holonomic_robot import (
+from ftcbook.replanning.holonomic_robot import (
     RIM_SPEED_LIMIT,
     HolonomicRobot,
     simulate,
 )
-from ftcbook.manifest import read_json
-from ftcbook.signed_power import signed_power
 
 claims = ClaimsTable("thesis")
 claim = claims.add

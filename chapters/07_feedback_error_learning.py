@@ -45,10 +45,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
-from ftcbook import feedback_error_learning as fel
-from ftcbook.arm import irb120_point_mass
-from ftcbook.claims import ClaimsTable
-from ftcbook.cmac import CMAC
+from ftcbook.arm.parameters import irb120_point_mass
+from ftcbook.book.claims import ClaimsTable
+from ftcbook.learning import feedback_error_learning as fel
+from ftcbook.learning.cmac import CMAC
 
 claims = ClaimsTable("thesis")
 claim = claims.add
@@ -56,7 +56,7 @@ claim = claims.add
 # %% [markdown]
 # ## 1. The CMAC
 #
-# `ftcbook.cmac.CMAC` is Albus's design: each input axis is quantised into a number of levels,
+# `ftcbook.learning.cmac.CMAC` is Albus's design: each input axis is quantised into a number of levels,
 # there are $n_a$ tilings whose tiles span $n_a$ levels, and tiling $j$ is shifted by $j$ levels.
 # An input switches on one tile per tiling and the output is the sum of those $n_a$ weights, so
 # $d x_a/dw$ in eq. (4.7) is the 0/1 indicator of the active tiles. Optional hashing folds the

@@ -29,7 +29,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 from IPython.display import Markdown, display
 
-from ftcbook.manifest import read_json
+from ftcbook.book.manifest import read_json
 
 
 def table(head, rows):
@@ -178,7 +178,7 @@ assert sum(bb["chapter_seconds"].values()) <= bb["wall_seconds"] + len(names)
 # %% [markdown]
 # ## Campaigns on Dask
 #
-# The fault campaigns run through `ftcbook.campaign`: chunks of trials, each with its own seed
+# The fault campaigns run through `ftcbook.book.campaign`: chunks of trials, each with its own seed
 # derived from the campaign's seed and the chunk's index, on a local `dask.distributed` cluster
 # (or the scheduler named by `FTCBOOK_DASK_SCHEDULER`). Throughput of the FDI campaign's trial
 # function in process (synchronous) and on 1 and 2 worker processes; the results of every mode

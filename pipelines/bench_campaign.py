@@ -3,7 +3,7 @@
 The trial function of :mod:`pipelines.fdi_campaign` (closed loop of the set-membership FDI on the
 first separated circle, every fault scenario of that campaign, ``noise='mixed'``, random initial
 errors, chunks of ``CHUNK`` trials) runs ``N_TRIALS`` trials through
-:class:`ftcbook.campaign.CampaignRunner` three ways: in process (``sync``), on a local cluster of
+:class:`ftcbook.book.campaign.CampaignRunner` three ways: in process (``sync``), on a local cluster of
 one process worker and on one of two. Each way runs ``REPEATS`` times on the same runner (best
 time kept); the cluster's start-up is timed apart. The three must give identical results (same
 seed, same chunks), which is checked. Wall-clock times on a shared machine: a timing artifact,
@@ -24,11 +24,11 @@ from pathlib import Path
 
 import cloudpickle
 
-from ftcbook import governor_example as ex
-from ftcbook.benchmarking import machine_info
-from ftcbook.campaign import CampaignRunner
-from ftcbook.manifest import write_json, write_manifest
-from ftcbook.set_membership_fdi import (
+from ftcbook.book.benchmarking import machine_info
+from ftcbook.book.campaign import CampaignRunner
+from ftcbook.book.manifest import library_sources, write_json, write_manifest
+from ftcbook.fdi import example as ex
+from ftcbook.fdi.set_membership_fdi import (
     circle_reference,
     fault_error_bound,
     paper_design,
@@ -37,7 +37,6 @@ from ftcbook.set_membership_fdi import (
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-LIB = ROOT / "lib" / "ftcbook"
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import fdi_campaign as fc  # noqa: E402  (the pipeline whose trial function is timed)
 
@@ -48,8 +47,7 @@ N_TRIALS = 30000
 CHUNK = fc.CHUNK
 REPEATS = 3
 WORKERS = (1, 2)
-INPUTS = [Path(__file__), Path(fc.__file__), LIB / "campaign.py", LIB / "set_membership_fdi.py",
-          LIB / "benchmarking.py", LIB / "manifest.py"]
+INPUTS = [Path(__file__), Path(fc.__file__), *library_sources()]
 
 
 def trial_function() -> tuple[functools.partial, dict]:

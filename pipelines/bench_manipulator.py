@@ -20,11 +20,11 @@ import pinocchio as pin
 from pydrake.multibody.tree import MultibodyForces
 from tqdm import tqdm
 
-from ftcbook.arm import ArmParameters, irb120_distributed, irb120_point_mass
-from ftcbook.benchmarking import best_times, machine_info
-from ftcbook.manifest import write_json, write_manifest
-from ftcbook.multibody import drake_inverse_dynamics, drake_plant, pinocchio_model
-from ftcbook.newton_euler import inverse_dynamics, mass_matrix
+from ftcbook.arm.multibody import drake_inverse_dynamics, drake_plant, pinocchio_model
+from ftcbook.arm.newton_euler import inverse_dynamics, mass_matrix
+from ftcbook.arm.parameters import ArmParameters, irb120_distributed, irb120_point_mass
+from ftcbook.book.benchmarking import best_times, machine_info
+from ftcbook.book.manifest import library_sources, write_json, write_manifest
 
 SEED = 0
 TOL = 1e-10
@@ -147,10 +147,8 @@ def main(argv: list[str] | None = None) -> None:
         "models": models,
     }
     bench = write_json(args.out / "bench.json", result)
-    lib = ROOT / "lib" / "ftcbook"
     write_manifest(args.out, "bench_manipulator",
-                   inputs=[Path(__file__), lib / "newton_euler.py", lib / "arm.py",
-                           lib / "multibody.py"],
+                   inputs=[Path(__file__), *library_sources()],
                    artifacts=[], seed=SEED, timing=[bench])
     for key, res in models.items():
         t, r = res["seconds_per_state"], res["ratios"]

@@ -5,7 +5,7 @@ For the three estimation-error systems of the governor example (Stoican et al. 2
 observer gains ``L^i`` (matched to the sensors by the poles they give, which must lie near
 [0.9, 0.95]), and for ``eps`` in {1e-2, 1e-3, 1e-4}, this times (best of ``--repeats``):
 
-* ours: :func:`ftcbook.invariance.mrpi_outer` (Rakovic et al. 2005, Algorithm 1, on zonotopes:
+* ours: :func:`ftcbook.sets.invariance.mrpi_outer` (Rakovic et al. 2005, Algorithm 1, on zonotopes:
   the search for ``s`` and ``alpha`` included);
 * the baseline (the way pytope/MPT-style polytope code does it): ``F_s`` built from vertex sets by
   ``s - 1`` Minkowski sums (all pairwise vertex sums), each followed by
@@ -28,11 +28,11 @@ import numpy as np
 from scipy.spatial import ConvexHull
 from tqdm import tqdm
 
-from ftcbook import governor_example as ge
-from ftcbook.benchmarking import best_times, machine_info
-from ftcbook.invariance import mrpi_outer, verify_rpi
-from ftcbook.manifest import write_json, write_manifest
-from ftcbook.zonotope import Zonotope
+from ftcbook.book.benchmarking import best_times, machine_info
+from ftcbook.book.manifest import library_sources, write_json, write_manifest
+from ftcbook.fdi import example as ge
+from ftcbook.sets.invariance import mrpi_outer, verify_rpi
+from ftcbook.sets.zonotope import Zonotope
 
 EPSILONS = (1e-2, 1e-3, 1e-4)
 N_DIRECTIONS = 64
@@ -134,10 +134,7 @@ def main(argv: list[str] | None = None) -> Path:
     }
     out = write_json(args.out / "bench_rpi.json", result)
     write_manifest(args.out, "bench_rpi",
-                   inputs=[Path(__file__), ROOT / "lib/ftcbook/zonotope.py",
-                           ROOT / "lib/ftcbook/invariance.py",
-                           ROOT / "lib/ftcbook/governor_example.py",
-                           ROOT / "lib/ftcbook/manifest.py"],
+                   inputs=[Path(__file__), *library_sources()],
                    artifacts=[], seed=None, timing=[out])
     for i, s in sensors.items():
         for eps, c in s["results"].items():

@@ -1,11 +1,11 @@
 """Pipeline: fault campaign for the set-membership FDI of the governor paper (Sec. 2).
 
-Builds the sets of the example (Sec. 4; :func:`ftcbook.set_membership_fdi.paper_design`,
+Builds the sets of the example (Sec. 4; :func:`ftcbook.fdi.set_membership_fdi.paper_design`,
 ``eps = 1e-3``), then runs closed-loop trials of plant, observers, residuals (9), decisions
 ``r^i_k not in R^{i,H}``, switch and delayed feedback (6), with sensor losses (8) injected and
 removed, noise and disturbances at random box vertices or uniform inside (chosen per trial and
 signal), initial errors drawn in the RPI sets. Vectorised over the trials of a chunk (numpy); the
-chunks run on :class:`ftcbook.campaign.CampaignRunner` (a local Dask cluster, the scheduler named by
+chunks run on :class:`ftcbook.book.campaign.CampaignRunner` (a local Dask cluster, the scheduler named by
 ``FTCBOOK_DASK_SCHEDULER``, or ``sync`` in process), each seeded from (campaign seed, chunk index),
 so the artifact does not depend on the number of workers. Finished chunks are kept under
 ``--store`` (default ``build/campaigns/fdi_campaign``) and an interrupted run resumes.
@@ -21,7 +21,7 @@ so the artifact does not depend on the number of workers. Finished chunks are ke
   healthy again) after repaired faults.
 * ``recovery``: a repaired sensor 1 trusted again after the computed dwell.
 * ``own_set`` / ``lifted_coupling``: variants of ``R^{i,H}`` (module docstring of
-  :mod:`ftcbook.set_membership_fdi`).
+  :mod:`ftcbook.fdi.set_membership_fdi`).
 
     python pipelines/fdi_campaign.py --out data/fdi
 """
@@ -36,16 +36,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ftcbook import governor_example as ex
-from ftcbook.campaign import CampaignRunner, add_store_argument
-from ftcbook.lifted import (
+from ftcbook.book.campaign import CampaignRunner, add_store_argument
+from ftcbook.book.manifest import library_sources, write_json, write_manifest
+from ftcbook.fdi import example as ex
+from ftcbook.fdi.lifted import (
     ThetaNotInvertible,
     delayed_loop_spectral_radius,
     require_invertible_theta,
     theta,
 )
-from ftcbook.manifest import write_json, write_manifest
-from ftcbook.set_membership_fdi import (
+from ftcbook.fdi.set_membership_fdi import (
     FDIDesign,
     circle_reference,
     fault_error_bound,
@@ -79,10 +79,7 @@ CHUNK = 500
 ONSETS = (5, 17, 33, 50)
 DURATIONS = (TAU, 8, 25, None)
 ROOT = Path(__file__).resolve().parents[1]
-LIB = ROOT / "lib" / "ftcbook"
-INPUTS = [Path(__file__), LIB / "set_membership_fdi.py", LIB / "lifted.py", LIB / "zonotope.py",
-          LIB / "invariance.py", LIB / "governor_example.py", LIB / "linear_design.py",
-          LIB / "manifest.py", LIB / "campaign.py"]
+INPUTS = [Path(__file__), *library_sources()]
 
 
 def scenarios_separated() -> list[list[tuple[int, int, int | None]]]:

@@ -2,7 +2,7 @@
 
 One full turn of the ideal reference of Sec. 4 (radius 25) at the slow rate ``N Delta`` with
 ``N = 2``, ``Np = 3``, ``|u| <= 10``, ``|x| <= 50``, ``Q = R = I``
-(:mod:`ftcbook.governor`).
+(:mod:`ftcbook.governor.governor`).
 
 Spacing of the reference points: the paper does not print it. We take 200 slow steps per turn
 (400 fast samples, the circle that :mod:`pipelines.fdi_campaign` calls ``violated``): on it the
@@ -16,13 +16,13 @@ Methods: ``pointwise`` (22c)-(20) at the slow samples (sequential facet QP, Clar
 ``dual_remark6`` the same with the obstacles enlarged (Remark 6) by 0.05 (a few times the
 inter-sample deviations measured near the obstacles), ``dual_remark6_max`` by 1.25 times the
 largest deviation measured anywhere in the ``dual`` run (the a priori bound of
-:func:`ftcbook.governor.curvature_bound` is recorded too: over the whole input box it is far
+:func:`ftcbook.governor.governor.curvature_bound` is recorded too: over the whole input box it is far
 larger than the obstacles). Every step is certified independently of the solvers against the
-exact obstacles (:func:`ftcbook.governor.certify_run`).
+exact obstacles (:func:`ftcbook.governor.governor.certify_run`).
 
 ``mpcc_scholtes`` and ``mpcc_snopt`` are the paper's own route (27): each LP (25) replaced by its
 KKT conditions, an MPCC on the same 32-gons, solved by Scholtes' relaxation under IPOPT and by
-SNOPT with exact complementarity (:mod:`ftcbook.mpcc`; Scholtes ends with the active-set polish
+SNOPT with exact complementarity (:mod:`ftcbook.mpcc.mpcc`; Scholtes ends with the active-set polish
 when its last stage misses the tolerance), over the whole turn like the other methods (about
 1.7 s a Scholtes step: the longest part of this pipeline). ``timing_comparison`` gives the ratio
 of median solve times MPCC / dual over the same steps.
@@ -47,8 +47,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ftcbook import governor_example as ex
-from ftcbook.governor import (
+from ftcbook.book.manifest import library_sources, write_json, write_manifest
+from ftcbook.fdi import example as ex
+from ftcbook.fdi.set_membership_fdi import paper_design, separation_margins
+from ftcbook.governor.governor import (
     GovernorConfig,
     GovernorRun,
     circle_slow_reference,
@@ -56,8 +58,6 @@ from ftcbook.governor import (
     run_governor,
     slow_model,
 )
-from ftcbook.manifest import write_json, write_manifest
-from ftcbook.set_membership_fdi import paper_design, separation_margins
 
 STEPS_PER_TURN = 200
 """Slow steps per turn of the ideal circle (one turn is run)."""
@@ -200,11 +200,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     art = write_json(out / "runs.json", result)
     tim = write_json(out / "timing.json", timing)
-    root = Path(__file__).resolve().parents[1]
-    inputs = [Path(__file__), root / "lib/ftcbook/governor.py", root / "lib/ftcbook/mpcc.py",
-              root / "lib/ftcbook/set_membership_fdi.py",
-              root / "lib/ftcbook/governor_example.py", root / "lib/ftcbook/lifted.py",
-              root / "lib/ftcbook/invariance.py", root / "lib/ftcbook/zonotope.py"]
+    inputs = [Path(__file__), *library_sources()]
     write_manifest(out, "governor_run", inputs=inputs, artifacts=[art], seed=None,
                    timing=[tim])
     for name, r in runs.items():

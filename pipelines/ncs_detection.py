@@ -6,7 +6,7 @@ disturbance ``d in [-1, 1]``, Gaussian noise of standard deviation ``sigma`` on 
 step fault (sensor or actuator, amplitude ``AMPLITUDE``) from sample ``K_FAULT``. Two observers:
 
 * ``decoupled``: Q = [1, -1] and F by left-eigenvector assignment (free eigenvalue 0.3), so
-  ``G_rd = 0`` (:func:`ftcbook.eigenstructure.decoupled_observer`);
+  ``G_rd = 0`` (:func:`ftcbook.ncs.eigenstructure.decoupled_observer`);
 * ``not_decoupled``: the same Q (so ``Q C Gamma_d = 0``, step 1 only) with F from plain pole
   placement at {0.3, 0.35}: the disturbance leaks into the residual through the dynamics.
 
@@ -15,11 +15,11 @@ Reported per threshold: the per-sample false-alarm rate before the fault, the pr
 least one false alarm in the ``K_FAULT - K_SETTLE`` healthy samples, the detection probability
 within the horizon and the mean detection delay (samples after the fault onset, plus the tau
 samples the residual waits for ``y(k)``). Each (sigma, fault) case is a campaign of
-:class:`ftcbook.campaign.CampaignRunner` (local Dask cluster by default, ``FTCBOOK_DASK_SCHEDULER``
+:class:`ftcbook.book.campaign.CampaignRunner` (local Dask cluster by default, ``FTCBOOK_DASK_SCHEDULER``
 for a scheduler address or ``sync``): chunks of ``CHUNK`` runs, vectorised over the runs, chunk
 ``c`` seeded from ``(SEED, crc32(case))`` and ``c``, each returning integer counts summed in run
 order, so the artifact does not depend on the number of workers. The batch simulator is checked
-against :func:`ftcbook.ncs_observer.simulate` on the first run of every case. Finished chunks are
+against :func:`ftcbook.ncs.observer.simulate` on the first run of every case. Finished chunks are
 kept under ``--store`` (default ``build/campaigns/ncs_detection``).
 
     python pipelines/ncs_detection.py --out data/ncs
@@ -36,15 +36,13 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import place_poles
 
-from ftcbook import ncs_observer as no
-from ftcbook.campaign import CampaignRunner, add_store_argument
-from ftcbook.eigenstructure import decoupled_observer
-from ftcbook.manifest import write_json, write_manifest
+from ftcbook.book.campaign import CampaignRunner, add_store_argument
+from ftcbook.book.manifest import library_sources, write_json, write_manifest
+from ftcbook.ncs import observer as no
+from ftcbook.ncs.eigenstructure import decoupled_observer
 
 ROOT = Path(__file__).resolve().parents[1]
-LIB = ROOT / "lib" / "ftcbook"
-INPUTS = [Path(__file__), LIB / "ncs_observer.py", LIB / "eigenstructure.py",
-          LIB / "campaign.py"]
+INPUTS = [Path(__file__), *library_sources()]
 SEED = 2004
 RUNS = 20000
 CHUNK = 5000
@@ -133,7 +131,7 @@ def case_chunk(rng: np.random.Generator, trials: np.ndarray, plant: no.SampledPl
                obs: dict[str, tuple[np.ndarray, np.ndarray]], Kc: np.ndarray, sigma: float,
                fault: str) -> tuple[dict[str, dict[str, np.ndarray]], float | None]:
     """:func:`counts` of every observer on the runs ``trials`` of one case; the chunk holding
-    run 0 also checks the batch loop against :func:`ftcbook.ncs_observer.simulate` on it."""
+    run 0 also checks the batch loop against :func:`ftcbook.ncs.observer.simulate` on it."""
     R = trials.size
     d = rng.uniform(-1.0, 1.0, (R, K, 1))
     v = sigma * rng.standard_normal((R, K, 2))

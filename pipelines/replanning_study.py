@@ -1,6 +1,6 @@
 """Pipeline: set-point re-planning on the simulated robot — Hamiltonian loop against the optimum.
 
-For the case study of thesis Sec. 5.3 (:func:`ftcbook.setpoint_replanning.case_study`) computes
+For the case study of thesis Sec. 5.3 (:func:`ftcbook.replanning.setpoint_replanning.case_study`) computes
 J (eq. 5.47) without re-planning; with the printed stationarity update (5.37) swept over the
 horizon; with the complete stationarity condition by a fixed-step sweep and by a quasi-Newton
 sweep (both from the costates of eq. 5.35); online by the receding-horizon loop; and at the
@@ -27,12 +27,10 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-import ftcbook.discrete_tsm as tsm_mod  # noqa: E402
-import ftcbook.holonomic_robot as robot_mod  # noqa: E402
-import ftcbook.setpoint_replanning as sr  # noqa: E402
-from ftcbook.benchmarking import machine_info  # noqa: E402
-from ftcbook.holonomic_robot import RIM_SPEED_LIMIT  # noqa: E402
-from ftcbook.manifest import write_json, write_manifest  # noqa: E402
+import ftcbook.replanning.setpoint_replanning as sr  # noqa: E402
+from ftcbook.book.benchmarking import machine_info  # noqa: E402
+from ftcbook.book.manifest import library_sources, write_json, write_manifest  # noqa: E402
+from ftcbook.replanning.holonomic_robot import RIM_SPEED_LIMIT  # noqa: E402
 
 SEED = 0
 ROOT = Path(__file__).resolve().parents[1]
@@ -142,10 +140,7 @@ def main(argv: list[str] | None = None) -> None:
     timing["pipeline_seconds"] = time.perf_counter() - t_start
     art = write_json(out / "replanning.json", results)
     tim = write_json(out / "timing.json", timing)
-    lib = Path(sr.__file__).parent
-    write_manifest(out, "replanning_study",
-                   inputs=[Path(__file__), Path(sr.__file__), Path(tsm_mod.__file__),
-                           Path(robot_mod.__file__), lib / "signed_power.py"],
+    write_manifest(out, "replanning_study", inputs=[Path(__file__), *library_sources()],
                    artifacts=[art], seed=SEED, timing=[tim])
 
 

@@ -16,16 +16,16 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ftcbook.arm import irb120_point_mass
-from ftcbook.kinematics import (
+from ftcbook.arm.kinematics import (
     UnreachableTargetError,
     forward_kinematics,
     inverse_kinematics,
     inverse_kinematics_thesis,
     wrap,
 )
-from ftcbook.manifest import write_json, write_manifest
-from ftcbook.multibody import drake_inverse_kinematics
+from ftcbook.arm.multibody import drake_inverse_kinematics
+from ftcbook.arm.parameters import irb120_point_mass
+from ftcbook.book.manifest import library_sources, write_json, write_manifest
 
 SEED = 0
 ROOT = Path(__file__).resolve().parents[1]
@@ -176,8 +176,7 @@ def main() -> None:
         "drake_ik": drake_comparison(arm, 100, rng),
     }
     art = write_json(args.out / "workspace.json", result)
-    inputs = [Path(__file__), *(ROOT / "lib" / "ftcbook" / f for f in
-                                ("arm.py", "kinematics.py", "multibody.py", "manifest.py"))]
+    inputs = [Path(__file__), *library_sources()]
     write_manifest(args.out, "workspace_manipulator", inputs, [art], seed=SEED)
     print(f"wrote {art}")
 

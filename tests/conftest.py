@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
-from ftcbook.arm import irb120_distributed, irb120_point_mass
+from ftcbook.arm.parameters import irb120_distributed, irb120_point_mass
 
 matplotlib.use("Agg")
 

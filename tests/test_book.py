@@ -2,7 +2,7 @@
 
 import pytest
 
-from ftcbook import book
+from ftcbook.book import build as book
 
 
 def test_every_chapter_has_title_and_summary():
@@ -43,7 +43,7 @@ def test_animation_player_needs_no_cdn(tmp_path):
 
 
 def test_claims_page_gathers_exported_tables(tmp_path):
-    from ftcbook.claims import ClaimsTable
+    from ftcbook.book.claims import ClaimsTable
 
     src = tmp_path / "chapters"
     src.mkdir()
@@ -51,7 +51,7 @@ def test_claims_page_gathers_exported_tables(tmp_path):
         (src / f"{stem}.py").write_text(
             f"# %% [markdown]\n# # Chapter {stem}\n#\n# > summary {stem}\n\n# %%\n"
             "from IPython.display import Markdown, display\n"
-            "from ftcbook.claims import ClaimsTable\n"
+            "from ftcbook.book.claims import ClaimsTable\n"
             f"t = ClaimsTable({label!r})\nt.add('x > 0', 'eq. 1', 'yes', 'yes', 'holds')\n"
             "display(Markdown(t.markdown()))\n")
     found = book.chapters(src)

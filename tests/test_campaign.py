@@ -1,4 +1,4 @@
-"""The campaign runner (ftcbook.campaign): same results on a cluster and in process, lost
+"""The campaign runner (ftcbook.book.campaign): same results on a cluster and in process, lost
 workers, resume from the store, error paths. One LocalCluster of 2 process workers per module."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from distributed import Client, LocalCluster
 
-from ftcbook.campaign import (
+from ftcbook.book.campaign import (
     ENV_SCHEDULER,
     CampaignError,
     CampaignRunner,
@@ -197,7 +197,7 @@ def test_scheduler_from_environment(monkeypatch):
 def test_store_option_defaults_to_the_environment(monkeypatch, tmp_path):
     import argparse
 
-    from ftcbook.campaign import ENV_STORE, add_store_argument
+    from ftcbook.book.campaign import ENV_STORE, add_store_argument
 
     monkeypatch.delenv(ENV_STORE, raising=False)
     p = argparse.ArgumentParser()

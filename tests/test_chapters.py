@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from ftcbook import book
+from ftcbook.book import build as book
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "build" / "test-html"
@@ -45,7 +45,7 @@ def test_chapter_executes(chapter, site):
 @pytest.mark.timeout(600)
 def test_pages_in_browser(site):
     """Math typeset, figures loaded, no console errors, internal links resolve (every page)."""
-    from ftcbook.browser import check_page, chromium_driver
+    from ftcbook.book.browser import check_page, chromium_driver
 
     missing = [c.stem for c in CHAPTERS if not (site / f"{c.stem}.html").exists()]
     if missing:

@@ -2,7 +2,7 @@
 
 import pytest
 
-from ftcbook.claims import ClaimsTable
+from ftcbook.book.claims import ClaimsTable
 
 
 def test_rows_render_in_order_and_pipes_are_escaped():

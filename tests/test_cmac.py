@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ftcbook.cmac import CMAC
+from ftcbook.learning.cmac import CMAC
 
 
 def brute_force_table(levels, n_a, weights_of):

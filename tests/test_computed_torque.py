@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from ftcbook.arm import ArmParameters, irb120_distributed, irb120_point_mass
-from ftcbook.computed_torque import DOUBLE_INTEGRATOR, simulate
-from ftcbook.linear_design import state_feedback_gain
-from ftcbook.observers import full_order_observer
+from ftcbook.arm.computed_torque import DOUBLE_INTEGRATOR, simulate
+from ftcbook.arm.observers import full_order_observer
+from ftcbook.arm.parameters import ArmParameters, irb120_distributed, irb120_point_mass
+from ftcbook.control.linear_design import state_feedback_gain
 
 A, B, C = DOUBLE_INTEGRATOR
 K = state_feedback_gain(A, B, [-1 + 1j, -1 - 1j])
@@ -61,8 +61,8 @@ def test_bad_input():
 def test_gravity_stiffness_matches_pinocchio(arm):
     import pinocchio as pin
 
-    from ftcbook.multibody import pinocchio_model
-    from ftcbook.newton_euler import gravity_stiffness
+    from ftcbook.arm.multibody import pinocchio_model
+    from ftcbook.arm.newton_euler import gravity_stiffness
 
     model, data = pinocchio_model(arm)
     rng = np.random.default_rng(5)
@@ -72,7 +72,7 @@ def test_gravity_stiffness_matches_pinocchio(arm):
 
 
 def test_stability_margin_predicts_the_linearised_loop():
-    from ftcbook.computed_torque import ClosedLoop, observer_stability_margin
+    from ftcbook.arm.computed_torque import ClosedLoop, observer_stability_margin
 
     arm = irb120_point_mass()
     rng = np.random.default_rng(11)

@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from ftcbook import governor_example as ex
-from ftcbook.delayed_feedback import (
+from ftcbook.fdi import example as ex
+from ftcbook.fdi.delayed_feedback import (
     InfeasibleDesign,
     extended_system,
     lmi_delayed_feedback,
     minimise_delayed_loop_radius,
 )
-from ftcbook.lifted import delayed_loop_spectral_radius as delayed_loop_radius
+from ftcbook.fdi.lifted import delayed_loop_spectral_radius as delayed_loop_radius
 
 
 def test_extended_system_reproduces_the_delayed_recursion():

@@ -6,7 +6,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from ftcbook.discrete_tsm import (
+from ftcbook.control.signed_power import signed_power
+from ftcbook.replanning.discrete_tsm import (
     DiscreteTSM,
     convergence_time_printed,
     guarded_inverse_power,
@@ -14,8 +15,7 @@ from ftcbook.discrete_tsm import (
     reaching_limit,
     time_to_reach,
 )
-from ftcbook.holonomic_robot import HolonomicRobot, input_uncertainty, simulate
-from ftcbook.signed_power import signed_power
+from ftcbook.replanning.holonomic_robot import HolonomicRobot, input_uncertainty, simulate
 
 TSM = DiscreteTSM()
 ROBOT = HolonomicRobot()

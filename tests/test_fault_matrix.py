@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
-from ftcbook.fault_matrix import (
+from ftcbook.smc.fault_matrix import (
     DisturbanceObserver,
     FaultMatrixObserver,
     SingularFaultMatrixError,

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 import scipy.signal as sig
 
-from ftcbook import feedback_error_learning as fel
-from ftcbook import newton_euler as ne
-from ftcbook.arm import irb120_point_mass
-from ftcbook.cmac import CMAC
+from ftcbook.arm import newton_euler as ne
+from ftcbook.arm.parameters import irb120_point_mass
+from ftcbook.learning import feedback_error_learning as fel
+from ftcbook.learning.cmac import CMAC
 
 H, T = 0.01, 5.0
 N = int(round(T / H))

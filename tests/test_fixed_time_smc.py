@@ -8,8 +8,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from ftcbook.fault_matrix import ThesisExample, Variant, simulate_example
-from ftcbook.fixed_time_smc import FixedTimeTSM, polyakov_bound
+from ftcbook.smc.fault_matrix import ThesisExample, Variant, simulate_example
+from ftcbook.smc.fixed_time_smc import FixedTimeTSM, polyakov_bound
 
 TSM = ThesisExample().tsm
 

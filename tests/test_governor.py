@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftcbook import governor as gv
-from ftcbook import governor_example as ex
-from ftcbook import mpcc
-from ftcbook.governor import (
+from ftcbook.fdi import example as ex
+from ftcbook.fdi.set_membership_fdi import paper_design
+from ftcbook.governor import governor as gv
+from ftcbook.governor.governor import (
     Governor,
     GovernorConfig,
     HeldWindowError,
@@ -28,7 +28,7 @@ from ftcbook.governor import (
     segment_lp,
     slow_model,
 )
-from ftcbook.set_membership_fdi import paper_design
+from ftcbook.mpcc import mpcc
 
 
 @pytest.fixture(scope="module")

@@ -7,14 +7,8 @@ import pytest
 from scipy.optimize import linprog
 from scipy.spatial import HalfspaceIntersection
 
-from ftcbook.governor import (
-    Governor,
-    GovernorConfig,
-    ObstacleOriginError,
-    Polytope,
-    segment_lp,
-)
-from ftcbook.governor_baselines import (
+from ftcbook.fdi.set_membership_fdi import paper_design
+from ftcbook.governor.baselines import (
     PWLCost,
     StepProblem,
     facet_choice_ok,
@@ -26,7 +20,13 @@ from ftcbook.governor_baselines import (
     solve_step,
     step_problem,
 )
-from ftcbook.set_membership_fdi import paper_design
+from ftcbook.governor.governor import (
+    Governor,
+    GovernorConfig,
+    ObstacleOriginError,
+    Polytope,
+    segment_lp,
+)
 
 pytest.importorskip("pyscipopt")
 
@@ -217,7 +217,7 @@ def test_previous_point_inside_is_infeasible(design):
 def test_milp_seeded_dual_runs_alone_without_a_milp_plan(design, monkeypatch):
     """Where the conservative MILP has no plan, the dual NLP's own plan is used (or the MILP's
     status is passed on when that fails too)."""
-    import ftcbook.governor_baselines as gb
+    import ftcbook.governor.baselines as gb
 
     p = toy(design, Np=2, sensors=(0, 1, 2))
     gov = Governor(design, GovernorConfig(Np=2))

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftcbook import governor_example as ex
-from ftcbook.set_membership_fdi import (
+from ftcbook.fdi import example as ex
+from ftcbook.fdi.set_membership_fdi import (
     circle_reference,
     fault_error_bound,
     paper_design,

@@ -5,9 +5,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ftcbook import governor_example as ge
-from ftcbook.invariance import homothetic_rpi, mrpi_outer, spectral_radius, verify_rpi
-from ftcbook.zonotope import Zonotope
+from ftcbook.fdi import example as ge
+from ftcbook.sets.invariance import homothetic_rpi, mrpi_outer, spectral_radius, verify_rpi
+from ftcbook.sets.zonotope import Zonotope
 
 SEEDS = st.integers(0, 2**32 - 1)
 FAST = settings(max_examples=25, deadline=None)

@@ -5,8 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ftcbook.arm import irb120_point_mass
-from ftcbook.kinematics import (
+from ftcbook.arm.kinematics import (
     UnreachableTargetError,
     forward_kinematics,
     homogeneous,
@@ -16,6 +15,7 @@ from ftcbook.kinematics import (
     rot_z,
     wrap,
 )
+from ftcbook.arm.parameters import irb120_point_mass
 
 ARM = irb120_point_mass()
 angles = st.floats(-np.pi, np.pi, allow_nan=False)

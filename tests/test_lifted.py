@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftcbook import governor_example as ex
-from ftcbook.lifted import (
+from ftcbook.fdi import example as ex
+from ftcbook.fdi.lifted import (
     ThetaNotInvertible,
     UnobservablePair,
     UnstableDelayedLoop,

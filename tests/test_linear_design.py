@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from scipy.signal import place_poles
 
-from ftcbook.computed_torque import DOUBLE_INTEGRATOR
-from ftcbook.linear_design import observer_gain, state_feedback_gain
-from ftcbook.observers import full_order_observer, reduced_order_observer
+from ftcbook.arm.computed_torque import DOUBLE_INTEGRATOR
+from ftcbook.arm.observers import full_order_observer, reduced_order_observer
+from ftcbook.control.linear_design import observer_gain, state_feedback_gain
 
 A, B, C = DOUBLE_INTEGRATOR
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from ftcbook import lyapunov_sdp as ls
-from ftcbook.fault_matrix import ThesisExample
+from ftcbook.smc import lyapunov_sdp as ls
+from ftcbook.smc.fault_matrix import ThesisExample
 
 EX = ThesisExample()
 A, E, C, L = EX.A, EX.E, EX.C, EX.L

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from ftcbook import manifest
+from ftcbook.book import manifest
 
 
 def test_roundtrip_and_compare(tmp_path):

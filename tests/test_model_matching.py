@@ -6,8 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ftcbook import model_matching as mm
-from ftcbook.ncs_observer import frequency_gain, markov_parameters
+from ftcbook.ncs import model_matching as mm
+from ftcbook.ncs.observer import frequency_gain, markov_parameters
 
 
 def random_stable(seed, n=3, p=2, m=2):

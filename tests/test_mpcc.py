@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 
-from ftcbook.mpcc import (
+from ftcbook.mpcc.mpcc import (
     MPCC,
     MPCCSolveError,
     build_lcc_program,

@@ -8,9 +8,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ftcbook.arm import ArmParameters, irb120_distributed, irb120_point_mass
-from ftcbook.kinematics import forward_kinematics, inverse_kinematics, wrap
-from ftcbook.multibody import (
+from ftcbook.arm.kinematics import forward_kinematics, inverse_kinematics, wrap
+from ftcbook.arm.multibody import (
     drake_bias,
     drake_gravity,
     drake_inverse_dynamics,
@@ -20,13 +19,14 @@ from ftcbook.multibody import (
     drake_tool_position,
     pinocchio_model,
 )
-from ftcbook.newton_euler import (
+from ftcbook.arm.newton_euler import (
     bias_terms,
     forward_dynamics,
     gravity_torques,
     inverse_dynamics,
     mass_matrix,
 )
+from ftcbook.arm.parameters import ArmParameters, irb120_distributed, irb120_point_mass
 
 N_STATES = 200
 TOL = 1e-10  # N m (torques are O(10) N m) and kg m^2

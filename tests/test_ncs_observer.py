@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 from scipy.linalg import expm
 from scipy.signal import place_poles
 
-from ftcbook import eigenstructure as es
-from ftcbook import ncs_observer as no
+from ftcbook.ncs import eigenstructure as es
+from ftcbook.ncs import observer as no
 
 
 def example():

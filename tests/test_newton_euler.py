@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ftcbook.newton_euler import (
+from ftcbook.arm.newton_euler import (
     bias_terms,
     forward_dynamics,
     gravity_torques,
@@ -45,7 +45,7 @@ def test_power_balance(arm):
 
 
 def test_gravity_is_gradient_of_potential(arm):
-    from ftcbook.kinematics import link_transforms
+    from ftcbook.arm.kinematics import link_transforms
 
     def potential(q):
         T = link_transforms(arm, q)

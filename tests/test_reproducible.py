@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from ftcbook.campaign import ENV_STORE
-from ftcbook.manifest import compare, stale_inputs
+from ftcbook.book.campaign import ENV_STORE
+from ftcbook.book.manifest import compare, stale_inputs
 
 ROOT = Path(__file__).resolve().parents[1]
 QUICK = {"ncs_detection": "ncs", "replanning_study": "replanning", "fdi_campaign": "fdi",

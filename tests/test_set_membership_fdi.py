@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftcbook import governor_example as ex
-from ftcbook.lifted import ThetaNotInvertible, UnobservablePair, UnstableDelayedLoop, theta
-from ftcbook.set_membership_fdi import (
+from ftcbook.fdi import example as ex
+from ftcbook.fdi.lifted import ThetaNotInvertible, UnobservablePair, UnstableDelayedLoop, theta
+from ftcbook.fdi.set_membership_fdi import (
     FDIDesign,
     Membership,
     box_noise,
@@ -35,7 +35,7 @@ from ftcbook.set_membership_fdi import (
     simulate_fdi,
     state_plane_point,
 )
-from ftcbook.zonotope import Zonotope
+from ftcbook.sets.zonotope import Zonotope
 
 TAU = ex.TAU
 

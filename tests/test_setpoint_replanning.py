@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from ftcbook import setpoint_replanning as sr
-from ftcbook.discrete_tsm import DiscreteTSM
-from ftcbook.holonomic_robot import HolonomicRobot, input_uncertainty, simulate
+from ftcbook.replanning import setpoint_replanning as sr
+from ftcbook.replanning.discrete_tsm import DiscreteTSM
+from ftcbook.replanning.holonomic_robot import HolonomicRobot, input_uncertainty, simulate
 
 TSM = DiscreteTSM()
 

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ftcbook.signed_power import odd_ratio, signed_power
+from ftcbook.control.signed_power import odd_ratio, signed_power
 
 
 @given(st.floats(-1e3, 1e3), st.sampled_from([(1, 3), (3, 5), (5, 3), (7, 9), (9, 7)]))

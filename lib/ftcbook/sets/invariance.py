@@ -1,0 +1,344 @@
+"""Outer approximations of the minimal robust positively invariant (mRPI) set, as zonotopes.
+
+For ``x+ = A x + w``, ``w in W`` (``A`` Schur stable, ``W`` compact), a set ``Omega`` is robust
+positively invariant (RPI; Definition 1 of Stoican et al. 2018) when ``A Omega (+) W subset Omega``.
+The smallest such set is ``F_inf = (+)_{i>=0} A^i W``; the paper's estimation-error sets ``S~^i``
+and the lifted tracking-error set ``S^tau_z`` (Sec. 2.3) are outer approximations of it.
+
+:func:`mrpi_outer` implements Algorithm 1 of Rakovic, Kerrigan, Kouramas & Mayne (2005): with
+``F_s = (+)_{i<s} A^i W``, find the smallest ``s`` and ``alpha`` with ``A^s W subset alpha W``
+such that ``alpha/(1-alpha) F_s`` fits in the ``eps``-ball of the infinity norm; then
+``Omega = (1-alpha)^{-1} F_s`` is RPI and ``F_inf subset Omega subset F_inf (+) B_inf(eps)``.
+Because ``W`` is a zonotope, ``F_s`` is the zonotope with generators ``[G, AG, ..., A^{s-1}G]``
+(``s m`` columns; Minkowski sums are concatenations), both tests are closed-form support
+functions (``A^s W subset alpha W`` on the facet normals of ``W``, exact for zonotopes) and no
+polytope operation is ever performed: this is why it is fast (``pipelines/bench_rpi.py``).
+
+Two extensions, both exact:
+
+* ``W`` is first centred: ``F_inf(W) = (I-A)^{-1} c_W + F_inf(W - c_W)`` and a zonotope minus its
+  centre is symmetric about 0, so ``0 in int W`` holds whenever ``W`` is full-dimensional.
+* When ``W`` is *not* full-dimensional (``w = B d`` with a thin ``B``, as in the lifted system
+  ``x+ = Gamma x + Psi d`` of Sec. 2.3), ``A^s W subset alpha W`` has no solution. Then any RPI
+  set ``X`` gives the RPI set ``F_s (+) A^s X`` (because ``A F_s (+) W = F_s (+) A^s W``), and
+  ``F_inf subset F_s (+) A^s X subset F_inf (+) A^s X``: we take ``X`` from Algorithm 1 applied to
+  the full-dimensional ``W (+) r B_inf`` (``r`` = the largest half-width of ``W``'s box hull) and
+  the smallest ``s`` with ``A^s X subset B_inf(eps)``.
+
+Raković & Fiacchini (2008), whom the paper cites, scale a fixed shape instead:
+:func:`homothetic_rpi` gives the smallest ``gamma`` with ``gamma P`` RPI in closed form (exact on
+``P``'s facets), but it needs a contractive shape ``P`` (``A P subset int P``) chosen beforehand and
+its accuracy is set by that shape, not by ``eps``; Algorithm 1 needs nothing but ``eps`` and
+certifies its error, so it is the default here. :func:`verify_rpi` checks ``A Omega (+) W subset
+Omega`` independently of how ``Omega`` was built.
+
+Drake (``pydrake.geometry.optimization``) has no affine image or support function of an
+``HPolyhedron`` and only a lazy ``MinkowskiSum``, so none of this can be done there; use
+:meth:`ftcbook.sets.zonotope.Zonotope.to_drake` on the result.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from math import comb
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ftcbook.sets.zonotope import MAX_FACET_SUBSETS, Zonotope
+
+MAX_S = 100_000
+"""Largest number of terms ``s`` that :func:`mrpi_outer` tries before giving up."""
+AUX_ALPHA = 0.5
+"""Contraction ``alpha`` of the auxiliary RPI set ``X`` in the non-full-dimensional case."""
+
+
+@dataclass(frozen=True)
+class MRPIOuter:
+    """Result of :func:`mrpi_outer`.
+
+    Attributes
+    ----------
+    Omega : Zonotope
+        The RPI outer approximation, ``F_inf subset Omega subset F_inf (+) B_inf(eps)``.
+    s : int
+        Number of terms of ``F_s`` in ``Omega``.
+    alpha : float
+        ``A^s W subset alpha W`` (method ``'rkkm2005'``); for ``'rkkm2005+tail'`` the ``alpha``
+        of the auxiliary RPI set ``X``.
+    eps : float
+        Certified accuracy (``<=`` the requested ``eps``): ``alpha/(1-alpha) max_j h_{F_s}(+-e_j)``,
+        or ``max_j h_{A^s X}(+-e_j)`` for the tail method.
+    seconds : float
+        Wall-clock time of the computation.
+    method : str
+        ``'rkkm2005'`` (``Omega = (1-alpha)^{-1} F_s``, full-dimensional ``W``),
+        ``'rkkm2005+tail'`` (``Omega = F_s (+) A^s X``) or ``'point'`` (``W`` is a point).
+    """
+
+    Omega: Zonotope
+    s: int
+    alpha: float
+    eps: float
+    seconds: float
+    method: str
+
+
+def spectral_radius(A: ArrayLike) -> float:
+    """Largest modulus of the eigenvalues of ``A``."""
+    return float(np.max(np.abs(np.linalg.eigvals(np.asarray(A, dtype=float)))))
+
+
+def _system(A: ArrayLike, W: Zonotope, B: ArrayLike | None) -> tuple[NDArray, Zonotope]:
+    """Validate ``A`` (square, finite, Schur stable) and return ``(A, B W)`` in state space."""
+    A = np.asarray(A, dtype=float)
+    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
+        raise ValueError(f"A must be a non-empty square matrix; got shape {A.shape}")
+    if not np.all(np.isfinite(A)):
+        raise ValueError("A must be finite; it holds NaN or infinity")
+    if not isinstance(W, Zonotope):
+        raise ValueError(f"W must be a Zonotope; got {type(W).__name__}")
+    n = A.shape[0]
+    if B is None:
+        if W.dim != n:
+            raise ValueError(f"W has dimension {W.dim}; expected {n} to match A (or pass B)")
+        Wx = W
+    else:
+        B = np.asarray(B, dtype=float)
+        if B.ndim != 2 or B.shape != (n, W.dim):
+            raise ValueError(f"B must have shape ({n}, {W.dim}) to map W into the state space; "
+                             f"got {B.shape}")
+        Wx = W.linear_map(B)
+    rho = spectral_radius(A)
+    if not rho < 1:
+        raise ValueError(f"A is not Schur stable: spectral radius {rho:.6g} >= 1 (no bounded "
+                         f"RPI set exists)")
+    return A, Wx
+
+
+def _powers(A: NDArray, K: int) -> NDArray:
+    """The stack ``[A^0, ..., A^{K-1}]``, shape (K, n, n), by doubling (``log2 K`` products)."""
+    Pw = np.eye(A.shape[0])[None]
+    AK = A
+    while Pw.shape[0] < K:
+        Pw = np.concatenate([Pw, AK @ Pw])
+        AK = AK @ AK
+    return Pw[:K]
+
+
+def _flat(P: NDArray) -> NDArray:
+    """Blocks ``P[i]`` (shape (s, n, m)) side by side: the (n, s m) matrix ``[P_0, ...]``."""
+    s, n, m = P.shape
+    return P.transpose(1, 0, 2).reshape(n, s * m)
+
+
+def _first(test: Callable[[int], NDArray], max_s: int, what: str) -> int:
+    """Smallest ``s <= max_s`` with ``test(K + 1)[s]`` true, where ``test(K + 1)`` evaluates the
+    candidates ``0..K`` in one batch; ``K`` doubles from 64 until one passes."""
+    K = 64
+    while True:
+        K = min(K, max_s)
+        ok = np.flatnonzero(test(K + 1))
+        if ok.size:
+            return int(ok[0])
+        if K >= max_s:
+            raise ValueError(f"no s <= {max_s} satisfies {what}; A is too close to instability "
+                             f"or eps too small")
+        K *= 2
+
+
+def _rkkm(A: NDArray, G: NDArray, stop: Callable[[NDArray, NDArray], NDArray],
+          max_s: int) -> tuple[int, float, NDArray]:
+    """Algorithm 1 core for the symmetric full-dimensional ``W = G B_inf``.
+
+    Returns ``s``, ``alpha`` and ``F_s``'s generators ``[G, AG, ..., A^{s-1} G]`` at the first
+    ``s >= 1`` with ``alpha < 1`` and ``stop(alpha, M(s))``. Here ``alpha = alpha_o(s)``, the
+    smallest ``alpha`` with ``A^s W subset alpha W``, is evaluated exactly on the facet normals
+    ``a`` of ``W``: ``alpha_o(s) = max_a ||(A^s G)^T a||_1 / h_W(a)``; and
+    ``M(s) = max_j h_{F_s}(+-e_j)``, as in RKKM05's Algorithm 1.
+    All candidate ``s`` up to a bound are tested in one batch (powers by doubling).
+    """
+    H, h = Zonotope(np.zeros(A.shape[0]), G).halfspaces()
+    cache: dict[str, NDArray] = {}
+
+    def test(K: int) -> NDArray:
+        P = _powers(A, K) @ G  # (K, n, m): A^i G, i < K
+        alpha = (np.abs(H @ P).sum(axis=2) / h).max(axis=1)  # alpha_o(i)
+        M = np.concatenate([[0.0], np.cumsum(np.abs(P[:-1]).sum(axis=2), axis=0).max(axis=1)])
+        ok = (alpha < 1) & stop(alpha, M)
+        ok[0] = False
+        cache.update(P=P, alpha=alpha)
+        return ok
+
+    s = _first(test, max_s, "the stopping test of Algorithm 1")
+    return s, float(cache["alpha"][s]), _flat(cache["P"][:s])
+
+
+def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None,
+               max_s: int = MAX_S) -> MRPIOuter:
+    """RPI outer ``eps``-approximation of the minimal RPI set of ``x+ = A x + B d``, ``d in W``.
+
+    Algorithm 1 of Rakovic, Kerrigan, Kouramas & Mayne (2005) on zonotopes (see the module
+    docstring; the paper computes its sets ``S~^i`` and ``S^tau_z`` of Sec. 2.3 this way).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        Schur-stable state matrix (``Gamma`` for the lifted system).
+    W : Zonotope
+        Disturbance set, of dimension ``n`` (``B=None``) or ``p``.
+    eps : float
+        Accuracy in the infinity norm, ``> 0``: ``Omega subset F_inf (+) B_inf(eps)``.
+    B : array_like, shape (n, p), optional
+        Disturbance matrix (``Psi``): the disturbance is ``B d`` with ``d in W``.
+    max_s : int
+        Give up (``ValueError``) beyond this many terms.
+
+    Returns
+    -------
+    MRPIOuter
+        ``Omega`` with ``s``, ``alpha``, the certified ``eps``, the time and the method.
+        ``Omega``'s parallel generators are merged (:meth:`Zonotope.reduce_parallel`), which
+        keeps facet enumeration (:func:`verify_rpi`, :meth:`Zonotope.halfspaces`) affordable.
+
+    Raises
+    ------
+    ValueError
+        On ill-shaped inputs, ``eps <= 0``, or an ``A`` with spectral radius ``>= 1``.
+    """
+    t0 = time.perf_counter()
+    eps = float(eps)
+    if not (np.isfinite(eps) and eps > 0):
+        raise ValueError(f"eps must be a finite number > 0; got {eps}")
+    A, Wx = _system(A, W, B)
+    n = A.shape[0]
+    offset = np.linalg.solve(np.eye(n) - A, Wx.center)
+    G = Wx.reduce_parallel().generators
+    if G.shape[1] == 0:
+        return MRPIOuter(Zonotope(offset, np.zeros((n, 0))), 0, 0.0, 0.0,
+                         time.perf_counter() - t0, "point")
+    if np.linalg.matrix_rank(G) == n:
+        s, alpha, Fs = _rkkm(A, G, lambda a, M: a * M <= eps * (1 - a), max_s)
+        Omega = Zonotope(offset, Fs / (1 - alpha)).reduce_parallel()
+        certified = alpha / (1 - alpha) * float(np.abs(Fs).sum(axis=1).max())
+        return MRPIOuter(Omega, s, alpha, certified, time.perf_counter() - t0, "rkkm2005")
+    # Not full-dimensional: Omega = F_s (+) A^s X with X RPI for the enlarged W (+) r B_inf.
+    r = float(np.abs(G).sum(axis=1).max())
+    _, ax, FX = _rkkm(A, np.hstack([G, r * np.eye(n)]), lambda a, M: a <= AUX_ALPHA, max_s)
+    GX = FX / (1 - ax)
+    cache: dict[str, NDArray] = {}
+
+    def small_tail(K: int) -> NDArray:
+        Pw = _powers(A, K)
+        tail = np.abs(Pw @ GX).sum(axis=2).max(axis=1)  # max_j h_{A^s X}(+-e_j)
+        cache.update(Pw=Pw, tail=tail)
+        return tail <= eps
+
+    s = _first(small_tail, max_s, "A^s X subset B_inf(eps)")
+    Pw = cache["Pw"]
+    gens = [_flat(Pw[:s] @ G), Pw[s] @ GX] if s else [GX]
+    Omega = Zonotope(offset, np.hstack(gens)).reduce_parallel()
+    return MRPIOuter(Omega, s, ax, float(cache["tail"][s]), time.perf_counter() - t0,
+                     "rkkm2005+tail")
+
+
+def verify_rpi(A: ArrayLike, W: Zonotope, Omega: Zonotope, B: ArrayLike | None = None,
+               max_subsets: int = MAX_FACET_SUBSETS) -> float:
+    """Invariance margin ``min_a h_Omega(a) - h_{A Omega}(a) - h_W(a)`` over ``Omega``'s facets.
+
+    ``A Omega (+) B W subset Omega`` (Definition 1 of Stoican et al. 2018) iff the margin is
+    ``>= 0``: the left side is a zonotope, so its support on each unit facet normal ``a`` of
+    ``Omega`` is closed form and the test is exact; a negative value is (minus) the distance by
+    which the worst facet is crossed. Independent of how ``Omega`` was computed.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    W : Zonotope
+    Omega : Zonotope
+        Full-dimensional candidate set in ``R^n``.
+    B : array_like, shape (n, p), optional
+        Disturbance matrix, as in :func:`mrpi_outer`.
+    max_subsets : int
+        Limit of the facet enumeration of ``Omega`` (after merging parallel generators), which
+        visits ``C(m, n-1)`` subsets of its ``m`` generators in ``R^n``: with the default
+        (2e6) any ``m`` in the plane, ``m <= 2000`` in ``R^3``, ``~230`` in ``R^4``, ``~85`` in
+        ``R^5``, ``~49`` in ``R^6``. Beyond it, reduce the generators of a tighter candidate or
+        verify the construction instead (``F_s (+) A^s X`` is RPI whenever ``X`` is). Cost:
+        about 2 us per subset (e.g. 6 s for the 3.4e6 subsets of a 273-generator set in
+        ``R^4``), memory bounded by streaming the subsets in chunks.
+
+    Raises
+    ------
+    ValueError
+        If ``Omega`` is not full-dimensional, the enumeration exceeds ``max_subsets``, or the
+        shapes disagree. (Stability of ``A`` is not required to evaluate the margin.)
+    """
+    A = np.asarray(A, dtype=float)
+    if A.ndim != 2 or A.shape[0] != A.shape[1]:
+        raise ValueError(f"A must be a square matrix; got shape {A.shape}")
+    if not isinstance(Omega, Zonotope) or Omega.dim != A.shape[0]:
+        raise ValueError(f"Omega must be a Zonotope of dimension {A.shape[0]}")
+    if not isinstance(W, Zonotope):
+        raise ValueError(f"W must be a Zonotope; got {type(W).__name__}")
+    Wx = W if B is None else W.linear_map(B)
+    if Wx.dim != A.shape[0]:
+        raise ValueError(f"B W has dimension {Wx.dim}; expected {A.shape[0]}")
+    Z = Omega.reduce_parallel()
+    G, AG, GW = Z.generators, A @ Z.generators, Wx.generators
+    shift = Z.center - A @ Z.center - Wx.center
+    margin = np.inf
+    for N in Z.facet_normal_chunks(max_subsets):
+        # Both normals +-a at once: the |.|-sums are even in a, the centre term is odd.
+        even = (np.abs(N @ G).sum(axis=1) - np.abs(N @ AG).sum(axis=1)
+                - np.abs(N @ GW).sum(axis=1))
+        margin = min(margin, float(np.min(even - np.abs(N @ shift))))
+    return margin
+
+
+def homothetic_rpi(A: ArrayLike, W: Zonotope, P: Zonotope,
+                   B: ArrayLike | None = None) -> tuple[float, Zonotope]:
+    """Smallest ``gamma`` with ``c + gamma P0`` RPI, ``P0 = P - c_P`` (homothety, after Rakovic &
+    Fiacchini 2008).
+
+    The set is centred at the exact centre ``c = (I-A)^{-1} c_W`` of ``F_inf``. With ``a`` the
+    facet normals of ``P0``, ``A (gamma P0) (+) W0 subset gamma P0`` iff
+    ``gamma (h_P0(a) - h_{A P0}(a)) >= h_W0(a)`` for every ``a`` (exact), so
+    ``gamma = max_a h_W0(a) / (h_P0(a) - h_{A P0}(a))``.
+
+    Returns
+    -------
+    gamma : float
+    Omega : Zonotope
+        ``c + gamma P0``.
+
+    Raises
+    ------
+    ValueError
+        If ``P`` is not full-dimensional, or not contractive for ``A`` (some facet with
+        ``h_{A P0}(a) >= h_P0(a)`` where ``h_W0(a) > 0``), or on ill-shaped inputs.
+    """
+    A, Wx = _system(A, W, B)
+    if not isinstance(P, Zonotope) or P.dim != A.shape[0]:
+        raise ValueError(f"P must be a Zonotope of dimension {A.shape[0]}")
+    n = A.shape[0]
+    P0 = Zonotope(np.zeros(n), P.generators)
+    W0 = Zonotope(np.zeros(n), Wx.generators)
+    H, h = P0.halfspaces()
+    slack = h - P0.linear_map(A).support(H)
+    need = W0.support(H)
+    bad = (slack <= 0) & (need > 0)
+    if np.any(bad):
+        raise ValueError(f"P is not contractive for A: {int(bad.sum())} facets have "
+                         f"h_AP(a) >= h_P(a); no homothetic copy of P is RPI")
+    gamma = float(np.max(np.where(need > 0, need / np.where(slack > 0, slack, 1.0), 0.0)))
+    offset = np.linalg.solve(np.eye(n) - A, Wx.center)
+    return gamma, Zonotope(offset, gamma * P.generators)
+
+
+def facet_subsets(Omega: Zonotope) -> int:
+    """Number of generator subsets that the facet enumeration of ``Omega`` would visit."""
+    Z = Omega.reduce_parallel()
+    return comb(Z.n_generators, Z.dim - 1)
