@@ -37,7 +37,7 @@ def test_chapter_executes(chapter, site):
     page = site / f"{chapter.stem}.html"
     page.unlink(missing_ok=True)
     book.render(book.execute(chapter.path, timeout=600, claims_dir=site / "claims"), page,
-                chapter.number)
+                chapter.number, book.neighbours(CHAPTERS, chapter.stem))
     assert page.stat().st_size > 0
 
 
@@ -69,6 +69,11 @@ def test_pages_in_browser(site):
         f + t for f, t in counts.values())
     for c in CHAPTERS:
         r = by_page[f"{c.stem}.html"]
+        prev, next_ = book.neighbours(CHAPTERS, c.stem)
+        expected = {"home": "index.html", **({"prev": prev.href} if prev else {}),
+                    **({"next": next_.href} if next_ else {})}
+        assert r.nav == expected, (c.stem, r.nav)      # the links resolve: check_page
+        assert r.toc > 0 and r.code_cells > 0, (c.stem, r)   # folding checked: check_page
         if c.has_claims:
             assert r.math_rendered > 0 and r.images > 0, (c.stem, r)
         # every output figure is numbered (an animation's player frame is an image, not one)

@@ -41,11 +41,39 @@ const report = () => {
     images: [...document.images].map(i => [i.getAttribute('src').slice(0, 60),
                                            i.complete && i.naturalWidth > 0]),
     links: [...document.querySelectorAll('a[href]')].map(a => a.getAttribute('href')),
+    nav: Object.fromEntries([...document.querySelectorAll('nav.book-nav:not(.bottom) a')]
+                            .map(a => [a.className, a.getAttribute('href')])),
+    toc: document.querySelectorAll('nav.page-toc a').length,
     ids: [...document.querySelectorAll('[id]')].map(e => e.id),
   });
 };
 if (typeof MathJax !== 'undefined' && MathJax.Hub) { MathJax.Hub.Queue(report); }
 else { report(); }
+"""
+
+
+# Folding, as a reader meets it: code hidden on load, one click on a cell's button shows that cell
+# only, the page's switch shows every cell.
+FOLDING_JS = """
+const cells = [...document.querySelectorAll('.jp-CodeCell')].filter(
+    c => c.querySelector('.code-toggle'));
+const shown = c => c.querySelector('.jp-InputArea').offsetParent !== null;
+const out = {cells: cells.length, shown_on_load: cells.filter(shown).length,
+             outputs: document.querySelectorAll('.jp-OutputArea-output').length,
+             outputs_on_load: [...document.querySelectorAll('.jp-OutputArea-output')]
+                 .filter(o => o.offsetParent !== null).length};
+if (cells.length) {
+  cells[0].querySelector('.code-toggle').click();
+  out.first_after_click = shown(cells[0]);
+  out.others_after_click = cells.slice(1).filter(shown).length;
+  cells[0].querySelector('.code-toggle').click();
+  out.first_after_second_click = shown(cells[0]);
+  document.getElementById('code-switch').click();
+  out.shown_after_switch = cells.filter(shown).length;
+  document.getElementById('code-switch').click();
+  out.shown_after_second_switch = cells.filter(shown).length;
+}
+return out;
 """
 
 
@@ -62,6 +90,9 @@ class PageReport:
     math_rendered: int = 0
     images: int = 0
     links: int = 0
+    code_cells: int = 0
+    nav: dict[str, str] = field(default_factory=dict)
+    toc: int = 0
     seconds: float = 0.0
     problems: list[str] = field(default_factory=list)
 
@@ -106,6 +137,26 @@ def _link_problem(href: str, page: Path, ids: set[str]) -> str | None:
     return None
 
 
+def check_folding(driver) -> tuple[int, list[str]]:
+    """Click the fold buttons of the loaded page; return its code cells and what went wrong."""
+    f = driver.execute_script(FOLDING_JS)
+    n, problems = f["cells"], []
+    if not n:
+        return 0, problems
+    if f["outputs_on_load"] < f["outputs"]:
+        problems.append(f"only {f['outputs_on_load']} of {f['outputs']} outputs are visible")
+    if f["shown_on_load"]:
+        problems.append(f"{f['shown_on_load']} of {n} code cells are not folded on load")
+    if not f["first_after_click"] or f["others_after_click"]:
+        problems.append("a click on a cell's button did not show that cell alone")
+    if f["first_after_second_click"]:
+        problems.append("a second click did not fold the cell again")
+    if f["shown_after_switch"] != n or f["shown_after_second_switch"]:
+        problems.append(f"the page switch showed {f['shown_after_switch']} of {n} cells and "
+                        f"left {f['shown_after_second_switch']} shown when switched back")
+    return n, problems
+
+
 def check_page(driver, page: Path, screenshot: Path | None = None) -> PageReport:
     """Load ``page`` (a local HTML file), wait for MathJax, and check it (module docstring)."""
     page = Path(page).resolve()
@@ -114,7 +165,7 @@ def check_page(driver, page: Path, screenshot: Path | None = None) -> PageReport
     driver.get(page.as_uri())
     info = driver.execute_async_script(INSPECT_JS)
     rep = PageReport(page.name, info["math_scripts"], info["math_rendered"],
-                     len(info["images"]), len(info["links"]))
+                     len(info["images"]), len(info["links"]), nav=info["nav"], toc=info["toc"])
     if info["math_scripts"] and not info["mathjax"]:
         rep.problems.append("page has math but MathJax did not load")
     if info["math_scripts"] and info["math_rendered"] < info["math_scripts"]:
@@ -130,6 +181,8 @@ def check_page(driver, page: Path, screenshot: Path | None = None) -> PageReport
         rep.problems.append(f"{len(bad)} images did not load: {bad[:2]}")
     ids = set(info["ids"])
     rep.problems += [p for p in (_link_problem(h, page, ids) for h in info["links"]) if p]
+    rep.code_cells, folding = check_folding(driver)
+    rep.problems += folding
     errors = [e["message"] for e in driver.get_log("browser") if e["level"] == "SEVERE"]
     if errors:
         rep.problems.append(f"console errors: {errors[:3]}")

@@ -27,6 +27,8 @@ import nbformat
 from nbclient import NotebookClient
 from nbclient.exceptions import CellExecutionError
 
+from ftcbook.book.navigation import Link, decorate
+
 ROOT = Path(__file__).resolve().parents[3]
 CHAPTERS = ROOT / "chapters"
 MATHJAX_URL = "mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML-full,Safe"
@@ -158,12 +160,25 @@ def number_figures_and_tables(body: str, chapter: int) -> tuple[str, int, int]:
     return body, counts["fig"], counts["table"]
 
 
-def render(nb: nbformat.NotebookNode, out: Path,
-           chapter: int | None = None) -> tuple[int, int]:
+def neighbours(book: list[Chapter], stem: str) -> tuple[Link | None, Link | None]:
+    """Links to the chapters before and after ``stem`` in ``book`` (None at either end)."""
+    stems = [c.stem for c in book]
+    if stem not in stems:
+        raise ValueError(f"{stem!r} is not a chapter of the book ({', '.join(stems)})")
+    i = stems.index(stem)
+    link = (lambda c: Link(f"{c.stem}.html", f"{c.number}. {c.title}"))
+    return (link(book[i - 1]) if i > 0 else None,
+            link(book[i + 1]) if i + 1 < len(book) else None)
+
+
+def render(nb: nbformat.NotebookNode, out: Path, chapter: int | None = None,
+           nav: tuple[Link | None, Link | None] = (None, None)) -> tuple[int, int]:
     """Export an executed notebook to standalone HTML that loads MathJax from ``mathjax/``.
 
     With ``chapter`` its figures and tables are numbered (:func:`number_figures_and_tables`);
-    returns their counts."""
+    returns their counts. Every page gets the bars of ``nav`` (previous, next; the index is
+    always linked), a table of its sections and folded code (:mod:`ftcbook.book.navigation`).
+    """
     from nbconvert import HTMLExporter
 
     exporter = HTMLExporter(mathjax_url=MATHJAX_URL)
@@ -180,7 +195,7 @@ def render(nb: nbformat.NotebookNode, out: Path,
     n_fig = n_tab = 0
     if chapter is not None:
         body, n_fig, n_tab = number_figures_and_tables(body, chapter)
-    out.write_text(body)
+    out.write_text(decorate(body, *nav))
     return n_fig, n_tab
 
 
@@ -275,7 +290,7 @@ def build(out_dir: Path, only: list[str] | None = None) -> None:
         start = time.perf_counter()
         print(f"executing {c.path.name} ...", flush=True)
         numbered[c.stem] = render(execute(c.path, claims_dir=claims_dir),
-                                  out_dir / f"{c.stem}.html", c.number)
+                                  out_dir / f"{c.stem}.html", c.number, neighbours(book, c.stem))
         print(f"  rendered {c.stem}.html in {time.perf_counter() - start:.0f} s", flush=True)
     complete = all((claims_dir / f"{c.stem}.json").exists() for c in book if c.has_claims)
     if complete:
