@@ -166,9 +166,8 @@ def neighbours(book: list[Chapter], stem: str) -> tuple[Link | None, Link | None
     if stem not in stems:
         raise ValueError(f"{stem!r} is not a chapter of the book ({', '.join(stems)})")
     i = stems.index(stem)
-    link = (lambda c: Link(f"{c.stem}.html", f"{c.number}. {c.title}"))
-    return (link(book[i - 1]) if i > 0 else None,
-            link(book[i + 1]) if i + 1 < len(book) else None)
+    links = [Link(f"{c.stem}.html", f"{c.number}. {c.title}") for c in book]
+    return (links[i - 1] if i > 0 else None, links[i + 1] if i + 1 < len(book) else None)
 
 
 def render(nb: nbformat.NotebookNode, out: Path, chapter: int | None = None,

@@ -164,8 +164,9 @@ def stale_inputs(manifest: str | Path) -> list[str]:
     return reasons
 
 
-USAGE = """usage: python -m ftcbook.book.manifest compare COMMITTED.manifest.json RERUN.manifest.json
-       python -m ftcbook.book.manifest stale MANIFEST.json   (exit 0 if the pipeline must re-run)"""
+USAGE = """usage:
+  python -m ftcbook.book.manifest compare COMMITTED.manifest.json RERUN.manifest.json
+  python -m ftcbook.book.manifest stale MANIFEST.json   (exit 0 if the pipeline must re-run)"""
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -34,7 +34,8 @@ SCRIPT = """<script>
     var b = cell.querySelector('.code-toggle'), open = cell.classList.contains('code-open');
     var shown = open || !body.classList.contains('code-folded');
     var n = b.dataset.lines;
-    b.textContent = (shown ? 'hide code' : 'show code') + ' (' + n + (n === '1' ? ' line)' : ' lines)');
+    b.textContent = (shown ? 'hide code' : 'show code') + ' (' + n
+                    + (n === '1' ? ' line)' : ' lines)');
     b.setAttribute('aria-expanded', shown ? 'true' : 'false');
   };
   cells.forEach(function (cell) {
