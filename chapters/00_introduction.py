@@ -55,48 +55,24 @@
 # the solvers.
 
 # %%
-import ast
-import json
-import pkgutil
-import re
-from pathlib import Path
-
 import matplotlib.pyplot as plt
-import numpy as np
 from IPython.display import Markdown, display
 
-import ftcbook
-from ftcbook.book import build as book
-from ftcbook.book.manifest import stale_inputs, versions
+from ftcbook.book import build, tour
+from ftcbook.book.manifest import versions
+from ftcbook.book.notation import notation_rows
+from ftcbook.book.tables import show_table
 
-ROOT = book.ROOT
-CHAPTERS = book.chapters()
-STEM = "00_introduction"
-
-
-def link(c: book.Chapter) -> str:
-    """A Markdown link to the chapter's page."""
-    return f"[{c.title}]({c.stem}.html)"
-
-
-def table(head: list[str], rows: list[list[str]]) -> None:
-    """Display a Markdown table (cells must not contain '|', which would split them)."""
-    for r in rows:
-        assert len(r) == len(head), (head, r)
-        assert not any("|" in str(x) for x in r), f"a '|' would break the table: {r}"
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    lines += ["| " + " | ".join(str(x) for x in r) + " |" for r in rows]
-    display(Markdown("\n".join(lines)))
-
-
+CHAPTERS = build.chapters()
+THIS = next(c for c in CHAPTERS if c.number == 0)
 main = [c for c in CHAPTERS if 0 < c.number < 90]
 appendices = [c for c in CHAPTERS if c.number >= 90]
 assert main, "no chapters found"
-apx = ", ".join(link(c) for c in appendices) or "none yet"
 display(Markdown(
     f"The book has **{len(main)} chapters** and **{len(appendices)} "
-    f"appendi{'x' if len(appendices) == 1 else 'ces'}** "
-    f"({apx}). Besides the chapters, the rendered book has an index page and the page of "
+    f"appendi{'x' if len(appendices) == 1 else 'ces'}** ("
+    + (", ".join(f"[{c.title}]({c.stem}.html)" for c in appendices) or "none yet")
+    + "). Besides the chapters, the rendered book has an index page and the page of "
     "[all claims checked](claims.html). The performance appendix is chapter 90, "
     "`90_performance.html`: every benchmark of the book as ratios to its peers, with the "
     "machine and the versions recorded."))
@@ -108,9 +84,9 @@ display(Markdown(
 # what the source leaves out: a solver where it says "can be solved", a test where it says
 # "it can be seen", a closed-loop fault scenario where it shows none. The table is generated
 # from the chapters' own titles and summaries (`ftcbook.book.build.chapters()`) joined with a
-# hand-written map from each chapter to its source; a chapter added without a row here makes
-# this page fail. The last column says, in a few words, what the chapter found; the chapter's
-# claims table has the numbers.
+# hand-written map from each chapter to its source, the sections it covers and the folder of
+# `lib/ftcbook/` that holds its code; a chapter added without an entry in the map, or without
+# a paragraph in the list of findings below the table, makes this page fail.
 
 # %%
 SOURCES = {
@@ -119,75 +95,75 @@ SOURCES = {
     "yan2017": "X. Yan, PhD thesis, Manchester, 2017",
     "smith1998": "R. Smith, PhD thesis, Auckland, 1998",
 }
-# chapter stem -> (source, the source's sections the chapter covers, what the chapter found)
-MAPPING = {
-    "01_fdi": (
-        "stoican2018", "Sec. 2 (eqs. 1–17, Lemma 2, Corollary 5) and the example of Sec. 4 "
-        "(figs 2–3)",
-        "Printed observer gains hold up to rounding and the printed $K$ stabilises the delayed "
-        "loop, but the static-output-feedback LMI cited for $K$ is infeasible here (a faster "
-        "$K$ is found directly). Corollary 5 needs two corrections, and the switch needs a "
-        "recovery dwell after a repair or the guarantee fails. Where the separation (16) holds, "
-        "a 33 000-trial campaign finds no false alarm and no miss. The paper's figs 2–3 cannot "
-        "be reconciled with its printed data."),
-    "02_governor": (
-        "stoican2018", "Sec. 3 (eqs. 18–27, Remark 6) and Sec. 4 (figs 3–4)",
-        r"(21) is exact at the slow samples already for $N = \tau$. Point-wise exclusion cuts "
-        "corners; segment exclusion through the dual of the inner LP (25) removes every "
-        "straight corner cut with no complementarity and is far faster than the paper's MPCC "
-        "route under Scholtes' relaxation. What remains is Remark 6's curvature: enlarging the "
-        "obstacles certifies every step but at a large cost. A design both certified and "
-        "cheap is left open."),
-    "03_ncs_observer": (
-        "zheng-ncs", "Secs. 2–5: model (1)–(3), observer (6)–(7), Lemmas 1–2, isolation "
-        "(13)–(14), the example (figs 2–3)",
-        r"The printed $\Phi$ is $e^{A}$, but the sampled input, disturbance and fault matrices "
-        "come from an entry-wise exponential, not a zero-order hold. The published gain leaves "
-        "an observer mode at 2: the estimate diverges while the residual stays decoupled; a "
-        "stable gain with the same residual is given. Lemma 2 holds only in part, and the "
-        "optimum of (14) is the trivial $P = 0$: the two faults cannot be isolated."),
-    "04_manipulator": (
-        "yan2017", "ch. 3, pp. 37–59 (eqs. 3.5–3.51, Sec. 3.6)",
-        "Newton–Euler dynamics agree with Drake and Pinocchio to round-off. The printed inverse "
-        "kinematics (3.22)–(3.25) is exact on none of the reachable targets and (3.18) picks "
-        "the wrong branch; both are repaired. (3.35) has a sign slip; the Ackermann and observer "
-        "gains hold, but observer poles at $-5$ leave the nonlinear arm locally unstable at "
-        "some poses, and the full-order observer is not faster than the reduced-order one."),
-    "05_fault_matrix_ftc": (
-        "yan2017", "ch. 4, pp. 60–77 (eqs. 4.1–4.38, figs 4.2–4.5)",
-        "(4.34) swaps the reaching exponents. The printed $P$ is indefinite, (4.22) has its sign "
-        "reversed, and no $P, L$ certifies the printed level $c = 2$; the SDP certifies "
-        r"$c \le 0.154$. The example runs, but fig. 4.4's fault estimate is not reproduced in "
-        "the healthy half: the disturbance observer competes with the fault observer."),
-    "06_setpoint_replanning": (
-        "yan2017", "ch. 5, pp. 78–103 (eqs. 5.1–5.47, figs 5.4–5.12)",
-        "The inner loop's (5.22) holds, but only inside a region of contraction and up to a "
-        r"band; (5.14)'s sign slip reverses the finite-time condition, so $\gamma = 11/9$ "
-        "converges only asymptotically. The costates (5.35) are the exact adjoint, but the "
-        "stationarity condition (5.36) is incomplete and the update (5.37) diverges. With the "
-        "complete gradient a quasi-Newton sweep reaches IPOPT's optimum, and an online "
-        "receding-horizon loop comes within about 1 % of it."),
-    "07_feedback_error_learning": (
-        "smith1998", "ch. 4, Secs. 4.1–4.11 (eqs. 4.1–4.9, figs 4.1–4.11)",
-        "With the digits the OCR lost reconstructed, the behaviours of figs 4.6–4.11 are "
-        "reproduced and measured over 400 passes. Output limiting bounds the weights but leaves "
-        r"a bias $x_q = (\beta/\alpha)x_a$; in the step case the feed-forward diverges while "
-        "the tracking error levels off. A convex program gives the best feed-forward the CMAC "
-        "can hold, the yardstick for online learning."),
+MAP = {  # chapter stem -> (source, the source's sections the chapter covers, its code folder)
+    "01_fdi": ("stoican2018", "Sec. 2 (eqs. 1–17, Lemma 2, Corollary 5) and the example of "
+               "Sec. 4 (figs 2–3)", "fdi"),
+    "02_governor": ("stoican2018", "Sec. 3 (eqs. 18–27, Remark 6) and Sec. 4 (figs 3–4)",
+                    "governor"),
+    "03_ncs_observer": ("zheng-ncs", "Secs. 2–5: model (1)–(3), observer (6)–(7), Lemmas 1–2, "
+                        "isolation (13)–(14), the example (figs 2–3)", "ncs"),
+    "04_manipulator": ("yan2017", "ch. 3, pp. 37–59 (eqs. 3.5–3.51, Sec. 3.6)", "arm"),
+    "05_fault_matrix_ftc": ("yan2017", "ch. 4, pp. 60–77 (eqs. 4.1–4.38, figs 4.2–4.5)", "smc"),
+    "06_setpoint_replanning": ("yan2017", "ch. 5, pp. 78–103 (eqs. 5.1–5.47, figs 5.4–5.12)",
+                               "replanning"),
+    "07_feedback_error_learning": ("smith1998", "ch. 4, Secs. 4.1–4.11 (eqs. 4.1–4.9, "
+                                   "figs 4.1–4.11)", "learning"),
 }
-by_stem = {c.stem: c for c in CHAPTERS}
-missing = [c.stem for c in main if c.stem not in MAPPING]
-assert not missing, f"chapters without a row in the source map of {STEM}: {missing}"
-stray = sorted(set(MAPPING) - {c.stem for c in main})
-assert not stray, f"source map rows for chapters that do not exist: {stray}"
-assert {m[0] for m in MAPPING.values()} == set(SOURCES), "every source must map to a chapter"
 
-table(["#", "chapter", "source and sections", "what the chapter found"],
-      [[str(c.number), f"**{link(c)}**<br>{c.summary}",
-        f"[{SOURCES[MAPPING[c.stem][0]]}](#ref-{MAPPING[c.stem][0]}), {MAPPING[c.stem][1]}",
-        MAPPING[c.stem][2]] for c in main])
+# %%
+stems = [c.stem for c in main]
+assert sorted(MAP) == stems, f"source map and chapters differ: {sorted(set(MAP) ^ set(stems))}"
+assert {src for src, _, _ in MAP.values()} == set(SOURCES), "every source must map to a chapter"
+text = THIS.path.read_text()
+assert all(f'<a id="ref-{key}">' in text for key in SOURCES), "a source lacks its bibliography"
+assert tour.linked_items(text) == stems, "the findings below need one paragraph per chapter"
+show_table([[c.number, f"**[{c.title}]({c.stem}.html)**<br>{c.summary}",
+             f"[{SOURCES[MAP[c.stem][0]]}](#ref-{MAP[c.stem][0]}), {MAP[c.stem][1]}",
+             f"`ftcbook/{MAP[c.stem][2]}/`"] for c in main],
+           ["#", "chapter", "source and sections", "code"])
 
 # %% [markdown]
+# **What each chapter found**, in a few words; each chapter's claims table has the numbers.
+#
+# - **[1](01_fdi.html)** Printed observer gains hold up to rounding and the printed $K$
+#   stabilises the delayed loop, but the static-output-feedback LMI cited for $K$ is infeasible
+#   here (a faster $K$ is found directly). Corollary 5 needs two corrections, and the switch
+#   needs a recovery dwell after a repair or the guarantee fails. Where the separation (16)
+#   holds, a 33 000-trial campaign finds no false alarm and no miss. The paper's figs 2–3 cannot
+#   be reconciled with its printed data.
+# - **[2](02_governor.html)** (21) is exact at the slow samples already for $N = \tau$.
+#   Point-wise exclusion cuts corners; segment exclusion through the dual of the inner LP (25)
+#   removes every straight corner cut with no complementarity and is far faster than the paper's
+#   MPCC route under Scholtes' relaxation. What remains is Remark 6's curvature: enlarging the
+#   obstacles certifies every step but at a large cost. A design both certified and cheap is
+#   left open.
+# - **[3](03_ncs_observer.html)** The printed $\Phi$ is $e^{A}$, but the sampled input,
+#   disturbance and fault matrices come from an entry-wise exponential, not a zero-order hold.
+#   The published gain leaves an observer mode at 2: the estimate diverges while the residual
+#   stays decoupled; a stable gain with the same residual is given. Lemma 2 holds only in part,
+#   and the optimum of (14) is the trivial $P = 0$: the two faults cannot be isolated.
+# - **[4](04_manipulator.html)** Newton–Euler dynamics agree with Drake and Pinocchio to
+#   round-off. The printed inverse kinematics (3.22)–(3.25) is exact on none of the reachable
+#   targets and (3.18) picks the wrong branch; both are repaired. (3.35) has a sign slip; the
+#   Ackermann and observer gains hold, but observer poles at $-5$ leave the nonlinear arm
+#   locally unstable at some poses, and the full-order observer is not faster than the
+#   reduced-order one.
+# - **[5](05_fault_matrix_ftc.html)** (4.34) swaps the reaching exponents. The printed $P$ is
+#   indefinite, (4.22) has its sign reversed, and no $P, L$ certifies the printed level $c = 2$;
+#   the SDP certifies $c \le 0.154$. The example runs, but fig. 4.4's fault estimate is not
+#   reproduced in the healthy half: the disturbance observer competes with the fault observer.
+# - **[6](06_setpoint_replanning.html)** The inner loop's (5.22) holds, but only inside a region
+#   of contraction and up to a band; (5.14)'s sign slip reverses the finite-time condition, so
+#   $\gamma = 11/9$ converges only asymptotically. The costates (5.35) are the exact adjoint,
+#   but the stationarity condition (5.36) is incomplete and the update (5.37) diverges. With the
+#   complete gradient a quasi-Newton sweep reaches IPOPT's optimum, and an online
+#   receding-horizon loop comes within about 1 % of it.
+# - **[7](07_feedback_error_learning.html)** With the digits the OCR lost reconstructed, the
+#   behaviours of figs 4.6–4.11 are reproduced and measured over 400 passes. Output limiting
+#   bounds the weights but leaves a bias $x_q = (\beta/\alpha)x_a$; in the step case the
+#   feed-forward diverges while the tracking error levels off. A convex program gives the best
+#   feed-forward the CMAC can hold, the yardstick for online learning.
+
 # **Reading paths.** Chapters 1 and 2 are one paper in two halves: chapter 1 builds the
 # set-membership detector and the obstacles it implies, chapter 2 the governor that steers
 # around them, and chapter 2's fault loop runs chapter 1's detector. Chapter 3 stands alone.
@@ -200,124 +176,14 @@ table(["#", "chapter", "source and sections", "what the chapter found"],
 #
 # The chapters keep their sources' symbols, so the same letter can mean different things in
 # different chapters; the table gives each symbol in the chapter's own notation, with the
-# chapter that uses it. It is checked against the chapters: for every row, the chapter's text
-# must contain the row's key symbol as written here, or this page fails.
+# chapter that uses it. It is checked against the chapters: every row of
+# `ftcbook.book.notation` names its key symbol as the chapter writes it, and the chapter's text
+# must contain it, or this page fails.
 
 # %%
-NOTATION = [  # (symbol, meaning, chapters, text each of those chapters must contain)
-    (r"$x_{k+1} = Ax_k + Bu_k + Ew_k$, $y^i_k = C^ix_k + \eta^i_k$",
-     r"plant at the fast rate, disturbance $w_k \in W$; output of sensor $i$ with noise "
-     r"$\eta^i_k \in V^i$ (1); a lost sensor outputs noise $\eta^{i,F}_k \in V^{i,F}$ only",
-     ["01_fdi"], r"\eta^i_k"),
-    (r"$\bar x_k, \bar u_k$; $z = x - \bar x$",
-     "reference obeying the nominal dynamics (2); tracking error", ["01_fdi", "02_governor"],
-     r"\bar x"),
-    (r"$\hat x^i, \tilde x^i = x - \hat x^i, L^i$",
-     "observer of sensor $i$, its estimation error and gain (4)–(5)", ["01_fdi"], r"\tilde x^i"),
-    (r"$\tau$", "delay of the feedback and length of the residual window, in fast samples "
-     r"($\tau = 2$)", ["01_fdi", "02_governor"], r"\tau"),
-    (r"$\Theta^\tau_{C^i,A}$, $\Phi^\tau_{C^i,A,B}$",
-     r"stacked matrix $[C^iA; \dots; C^iA^\tau]$ and block lower-triangular Toeplitz matrix "
-     r"of the blocks $C^iA^jB$: they map a state and an input window to $\tau$ outputs",
-     ["01_fdi", "02_governor"], r"\Theta^\tau_{C^i,A}"),
-    (r"$\oplus$, $P^{[\tau]}$", r"Minkowski sum; $\tau$-fold Cartesian product", ["01_fdi"],
-     r"\oplus"),
-    (r"$\tilde S^i$", "robust positively invariant (RPI) set bounding the estimation error of "
-     "sensor $i$", ["01_fdi"], r"\tilde S^i"),
-    (r"$S^\tau_z$, $S^{\tau,*}_z$", "RPI set of the lifted tracking error, and the bound on "
-     "each of its delayed blocks (13)", ["01_fdi"], r"S^{\tau,*}_z"),
-    ("$r^i_k$", r"residual of sensor $i$: its last $\tau$ outputs minus what the reference "
-     "predicts (9)", ["01_fdi"], "r^i_k"),
-    ("$R^{i,H}$, $R^{i,F}_k$", "healthy residual set (time invariant) and faulty one (moves "
-     "with the reference), (14)–(15)", ["01_fdi", "02_governor"], "R^{i,H}"),
-    (r"$-V^{i,F,[\tau]} \oplus R^{i,H}$", "the FDI *obstacle* of sensor $i$: the reference "
-     "prediction must stay out of it (17)", ["01_fdi", "02_governor"], r"V^{i,F,[\tau]}"),
-    ("$N$", "fast samples per slow sample: the governor runs every $N$ fast samples and "
-     "holds its input in between (19)", ["02_governor"], r"N = \tau"),
-    (r"$\breve x_\ell, \breve u_\ell$; $\ell$; $N_p$",
-     "state and input of the slow model (18); slow index; the governor's horizon",
-     ["02_governor"], r"\breve x"),
-    (r"$\xi^i_\ell = \breve\Theta^i\breve x_\ell + \breve\Phi^i\breve u_\ell$",
-     "the governor's plan mapped into sensor $i$'s residual space (20)–(21)", ["02_governor"],
-     r"\xi^i_\ell"),
-    (r"$\{\zeta : H\zeta \le h\}$", "an obstacle as a polytope; $h > 0$, so it contains "
-     "the origin", ["02_governor"], r"H\zeta \le h"),
-    (r"$\lambda^*$", "value of the inner LP (25): the smallest scaling of the obstacle that "
-     r"touches a segment; the segment misses the obstacle when $\lambda^* > 1$ (26)",
-     ["02_governor"], r"\lambda^*"),
-    (r"$\mu_j g_j = 0$; $\sigma$", "complementarity of the KKT system (27); Scholtes' "
-     r"relaxation $\mu_j g_j \le \sigma$", ["02_governor"], r"\mu_j g_j \le \sigma"),
-    (r"$T$; $\Phi = e^{AT}$; $\Gamma, \Gamma_d, \Gamma_f$", "sampling period; sampled "
-     "state matrix and input, disturbance and fault matrices (2)–(3)", ["03_ncs_observer"],
-     r"\Gamma_d"),
-    (r"$\tau_k$; $w(k) = y(k-\tau_k)$", "network delay in whole sampling periods; the late "
-     "output the observer receives", ["03_ncs_observer"], r"w(k) = y(k-\tau_k)"),
-    (r"$F_\tau$; $L_\tau = \Phi - F_\tau C\Phi^{-\tau}$", "gain and error dynamics of "
-     "the delay-compensated observer (6)–(7)", ["03_ncs_observer"],
-     r"L_\tau = \Phi - F_\tau C\Phi^{-\tau}"),
-    ("$Q$; $H = QC$", r"residual weight, $r(k) = Q(w(k) - \hat w(k))$ (9); Lemma 2 is "
-     "written in $H$", ["03_ncs_observer"], "H = QC"),
-    ("$G_{rd}(z)$, $G_{rf}(z)$", "transfer functions from the disturbance and from the "
-     r"faults to the residual (10); decoupling asks $G_{rd} \equiv 0$, $G_{rf} \ne 0$",
-     ["03_ncs_observer"], "G_{rd}"),
-    (r"$P(z)$, $\Lambda(z)$", "isolation filter and its diagonal target; (14) minimises "
-     r"$J = \lVert \Lambda - PG_{rf} \rVert_\infty$", ["03_ncs_observer"], r"\Lambda"),
-    (r"$\theta$; $\tau = M(\theta)\ddot\theta + V(\theta,\dot\theta) + G(\theta)$",
-     "joint angles and torques; mass matrix, velocity and gravity terms (3.17, 3.26)",
-     ["04_manipulator"], r"M(\theta)"),
-    ("$l_1, l_2, l_3$", "link lengths (proportions of the ABB IRB 120; world $y$ is "
-     "vertical)", ["04_manipulator"], "l_1"),
-    (r"$\Theta$, $\hat\Theta$", "the *fault matrix* multiplying the input (healthy: "
-     r"$\Theta = I$) and its estimate; the fault-tolerant law is $u = \hat\Theta^{-1}u^*$",
-     ["05_fault_matrix_ftc"], r"\hat\Theta"),
-    (r"$s = e_1 + \alpha_1 e_1^{\gamma_1} + \alpha_2 e_2^{\gamma_2}$",
-     r"fixed-time terminal sliding variable (4.5); $\gamma_1 > 2$, $1 < \gamma_2 < 2$ "
-     "ratios of odd integers, powers taken sign-keeping", ["05_fault_matrix_ftc"],
-     r"\alpha_2 e_2^{\gamma_2}"),
-    (r"$\beta_1, \beta_2, \xi_1, \xi_2$", "reaching gains and exponents (4.8), "
-     r"$0 < \xi_1 < 1 < \xi_2$", ["05_fault_matrix_ftc"], r"\xi_1"),
-    (r"$\mu$, $\tau$", "guard factor that removes the reaching law's singularity, and its "
-     "threshold (4.9); chapter 6 uses the same device (5.34)",
-     ["05_fault_matrix_ftc", "06_setpoint_replanning"], r"\mu"),
-    (r"$\zeta$, $A_o$, $\Delta_d = D\zeta$", "exosystem state and matrix, and the "
-     r"disturbance they generate (4.2); $\hat\zeta$, $\hat\Delta_d$ their estimates",
-     ["05_fault_matrix_ftc"], "A_o"),
-    ("$P$, $L$", r"Lyapunov matrix of Assumption 1 ($PE = C^\top$) and gain of the "
-     "fault-matrix observer (4.16); the condition (4.22) on them is an SDP",
-     ["05_fault_matrix_ftc"], r"PE = C^\top"),
-    (r"$h$; $k$; $\zeta$", "inner (fast) sampling period, 0.03 s, and its index; outer "
-     "(slow) index, one outer period being ten inner samples", ["06_setpoint_replanning"],
-     "0.03 s"),
-    (r"$r^*$; $\Delta r_\zeta$; $r = r^* + \Delta r$", "the user's set-point; the offset "
-     r"the outer loop holds over period $\zeta$ (5.25); the set-point the inner loop tracks",
-     ["06_setpoint_replanning"], r"\Delta r_\zeta"),
-    (r"$e_1, e_2$; $\varepsilon_1, \varepsilon_2$", "errors against $r^*$ (5.2)–(5.5) and "
-     "against $r$ (5.26)", ["06_setpoint_replanning"], r"\varepsilon_1"),
-    (r"$s = e_2 + \beta\,\mathrm{sig}(e_1)^{q/p}$",
-     r"discrete sliding variable (5.8), $\gamma = q/p$; "
-     r"$\mathrm{sig}(x)^c = \mathrm{sign}(x)\lvert x\rvert^c$", ["06_setpoint_replanning"],
-     r"\mathrm{sig}(e_1)^{q/p}"),
-    (r"$\lambda_1, \lambda_2$; $J$", "costates of the backward recursion (5.35); the cost on "
-     "the original error (5.30)", ["06_setpoint_replanning"], r"\lambda_{1,k}"),
-    (r"$\dot y = F(y, x)$; $y_d$", "plant (4.1) and its desired trajectory",
-     ["07_feedback_error_learning"], r"\dot y = F(y, x)"),
-    ("$x = x_a + x_q$", r"plant input: the trainable feed-forward $x_a = A(y_d, \dot y_d; w)$ "
-     "plus the fixed feedback $x_q = Q(y_d, y)$, which is also the training error",
-     ["07_feedback_error_learning"], "x_a = A(y_d"),
-    (r"$w$, $\alpha$, $\beta$", "CMAC weights; learning rate of (4.7); output-limiting rate",
-     ["07_feedback_error_learning"], r"\beta"),
-    ("$n_a$; $k_p, k_v$", "number of CMAC tilings (a tile spans $n_a$ levels); PD gains of "
-     "(4.9)", ["07_feedback_error_learning"], "n_a"),
-]
-text = {c.stem: c.path.read_text() for c in CHAPTERS}
-absent = [(sym, s) for sym, _, stems, probe in NOTATION for s in stems
-          if s in text and probe not in text[s]]
-assert not absent, f"notation rows whose symbol the chapter no longer uses: {absent}"
-gone = sorted({s for _, _, stems, _ in NOTATION for s in stems} - set(text))
-assert not gone, f"notation rows name chapters that do not exist: {gone}"
-table(["symbol", "meaning", "chapter"],
-      [[sym, meaning, ", ".join(f"[{by_stem[s].number}]({s}.html)" for s in stems)]
-       for sym, meaning, stems, _ in NOTATION])
+notation, problems = notation_rows(CHAPTERS)
+assert not problems, f"notation rows the chapters no longer support: {problems}"
+show_table(notation)
 
 # %% [markdown]
 # **Same letter, different meaning.** $\Theta$ is a stacked output matrix in chapters 1–2 and
@@ -348,153 +214,112 @@ table(["symbol", "meaning", "chapter"],
 # **Other targets** (`make help` lists them): `make pipelines` re-runs the pipelines whose
 # inputs changed; `make bench` re-runs every benchmark pipeline now; `make verify` re-runs the
 # deterministic pipelines into a temporary folder and compares their artifacts with the
-# committed manifests (`python -m ftcbook.book.manifest compare`); `make clean` removes the rendered
-# book and the caches but keeps `.venv` and `data/` (`make distclean` also removes `.venv`).
+# committed manifests (`python -m ftcbook.book.manifest compare`); `make clean` removes the
+# rendered book and the caches but keeps `.venv` and `data/` (`make distclean` also removes
+# `.venv`).
 #
 # **Layout.**
 #
 # ```
 # chapters/      the executable chapters: jupytext percent scripts, no stored outputs
-# lib/ftcbook/   the shared library, one idea per module, installed editable
+# lib/ftcbook/   the shared library, one folder per subject, installed editable
 # pipelines/     scripts that compute data/: campaigns, grids, benchmarks
 # data/          their artifacts, each folder with the manifests of its pipelines
 # tests/         unit tests of the library, and one execution test per chapter
 # ```
 #
 # **When does a pipeline run again?** Each pipeline ends by writing
-# `data/<folder>/<name>.manifest.json`: the SHA-256 of every input file it names (its script and
-# the library modules, sometimes another pipeline's artifact), the hashes of its artifacts, the
-# seed, and the versions of Python and of the packages that shape the numbers (Drake, Pinocchio,
-# numpy, scipy, cvxpy, CasADi, python-control, Clarabel, HiGHS, SCIP). In the Makefile a
-# manifest depends on its script and on the library files; when `make` finds one of them newer,
-# it first asks `python -m ftcbook.book.manifest stale <manifest>`, which compares the recorded hashes
-# and versions with the current ones, and re-runs the pipeline only if they differ (otherwise it
+# `data/<folder>/<name>.manifest.json`: the SHA-256 of every input file, the hashes of its
+# artifacts, the seed, and the versions of Python and of the packages that shape the numbers
+# (Drake, Pinocchio, numpy, scipy, cvxpy, CasADi, python-control, Clarabel, HiGHS, SCIP). The
+# inputs are not listed by hand: after its imports a pipeline asks
+# `ftcbook.book.manifest.library_sources()` for the source file of every library module loaded
+# in its process — reached directly or through other modules — and adds its own script and any
+# other pipeline's artifact it reads. In the Makefile a manifest depends on its script and on the
+# library files; when `make` finds one of them newer, it first asks
+# `python -m ftcbook.book.manifest stale <manifest>`, which compares the recorded hashes and
+# versions with the current ones, and re-runs the pipeline only if they differ (otherwise it
 # touches the manifest). File times alone would say nothing on a fresh clone; the hashes do.
 #
-# The rest of this section is read from the tree as the page is built, so it cannot drift.
-# First the library: each module's one-line docstring, and the chapters that import it.
+# The rest of this section is read from the tree as the page is built (`ftcbook.book.tour`), so
+# it cannot drift. First the library. It has one folder per subject: the *home* of a chapter
+# holds all the code that is the chapter's own — its methods, its study and its figures — and a
+# reader who knows the chapter finds it there. Four folders are shared: `sets/` (zonotopes and
+# invariant sets) and `mpcc/` (programs with complementarity constraints) are subjects that
+# other chapters build on, `control/` holds control primitives used across the book, and `book/`
+# is the machinery (build, browser check, manifests, campaigns, claims, tables, layout rules,
+# validation helpers, benchmarking). The table gives each folder, the chapters it is the home of,
+# every chapter that uses it (directly or through other modules), and its modules with their line
+# counts.
 
 # %%
-LIB_DIR = Path(ftcbook.__path__[0])
-MODULES = sorted(m.name for m in pkgutil.iter_modules(ftcbook.__path__))
-
-
-def ftcbook_imports(path: Path) -> set[str]:
-    """The ``ftcbook`` modules a Python file imports, anywhere in it."""
-    found = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ImportFrom) and node.module:
-            if node.module == "ftcbook":
-                found |= {a.name for a in node.names if a.name in MODULES}
-            elif node.module.startswith("ftcbook."):
-                found.add(node.module.split(".")[1])
-        elif isinstance(node, ast.Import):
-            found |= {a.name.split(".")[1] for a in node.names
-                      if a.name.startswith("ftcbook.")}
-    return found
-
-
-def first_line(path: Path) -> str:
-    doc = ast.get_docstring(ast.parse(path.read_text())) or ""
-    return doc.splitlines()[0].replace("``", "`") if doc else "(no docstring)"
-
-
-deps = {m: ftcbook_imports(LIB_DIR / f"{m}.py") - {m} for m in MODULES}
-
-
-def closure(direct: set[str]) -> set[str]:
-    """Every library module reached from ``direct`` through the library's own imports."""
-    seen, todo = set(), list(direct)
-    while todo:
-        m = todo.pop()
-        if m not in seen:
-            seen.add(m)
-            todo.extend(deps.get(m, ()))
-    return seen
-
-
-users = {c.stem: ftcbook_imports(c.path) for c in CHAPTERS}
-for group in ("pipelines", "tests"):
-    users[f"{group}/"] = set().union(*(ftcbook_imports(p)
-                                       for p in sorted((ROOT / group).glob("*.py"))))
-assert set().union(*users.values()) <= set(MODULES)
-table(["module", "what it holds", "imported by chapters"],
-      [[f"`{m}`", first_line(LIB_DIR / f"{m}.py"),
-        ", ".join(f"[{c.number}]({c.stem}.html)" for c in CHAPTERS if m in users[c.stem])
-        or "—"] for m in MODULES])
-print(f"{len(MODULES)} modules in ftcbook {ftcbook.__version__}")
-
-# %%
-rows = list(users)
-usage = np.zeros((len(rows), len(MODULES)))
-for i, r in enumerate(rows):
-    for j, m in enumerate(MODULES):
-        usage[i, j] = 2 if m in users[r] else (1 if m in closure(users[r]) else 0)
-fig, ax = plt.subplots(figsize=(11, 4.2))
-ax.imshow(usage, cmap="Blues", vmin=0, vmax=2.4, aspect="auto")
-ax.set_xticks(range(len(MODULES)), MODULES, rotation=70, ha="right", fontsize=8)
-ax.set_yticks(range(len(rows)), [r if r.endswith("/") else f"{by_stem[r].number:02d} "
-                                 f"{r[3:]}" for r in rows], fontsize=8)
-ax.set_xticks(np.arange(len(MODULES) + 1) - 0.5, minor=True)
-ax.set_yticks(np.arange(len(rows) + 1) - 0.5, minor=True)
-ax.grid(which="minor", color="white", linewidth=1)
-ax.tick_params(which="minor", length=0)
-ax.set_title("Library modules used by each chapter, the pipelines and the tests "
-             "(dark: imported directly; light: through another module)", fontsize=10)
-fig.tight_layout()
-plt.show()
-unused = [m for j, m in enumerate(MODULES) if not usage[:, j].any()]
-print("modules used by no chapter, pipeline or test:", unused or "none")
+homes = {stem: folder for stem, (_, _, folder) in MAP.items()}
+folders = tour.subpackage_rows(CHAPTERS, homes)
+show_table(folders, index="folder")
+assert list(folders) == [f"{s}/" for s in tour.subpackages()], "a subpackage lacks its row"
+assert set(homes.values()) <= set(tour.subpackages()), "a chapter's home folder is missing"
+use = tour.users(CHAPTERS)
+homeless = [s for s, f in homes.items() if not any(m.split(".")[0] == f for m in use[s])]
+assert not homeless, f"chapters that import nothing from their home folder: {homeless}"
 
 # %% [markdown]
-# A column shared by several chapters is a module they build on together; a light square is
+# Each module in turn, with the first line of its docstring and the chapters that import it
+# directly:
+
+# %%
+modules = tour.module_rows(CHAPTERS)
+show_table(modules, index="module")
+print(f"{len(modules)} modules in {len(folders)} folders, "
+      f"{sum(r['lines'] for r in folders.values())} lines")
+
+# %% [markdown]
+# The figure shows which folders each chapter, the pipelines and the tests use.
+
+# %%
+tour.usage_figure(CHAPTERS)
+plt.show()
+rows, subs, usage = tour.usage_matrix(CHAPTERS)
+print("folders used by no chapter, pipeline or test:",
+      [s for j, s in enumerate(subs) if not usage[:, j].any()] or "none")
+
+# %% [markdown]
+# A column shared by several chapters is a folder they build on together; a light square is
 # reuse inside the library (a chapter importing the governor also runs the set-membership FDI
-# code beneath it). A module no chapter, pipeline or test reaches would show as an empty column,
+# code beneath it). A folder no chapter, pipeline or test reaches would show as an empty column,
 # and the line under the figure would name it.
 #
 # Next the pipelines: for each manifest in `data/`, the Makefile group it belongs to (verified
-# by `make verify`, run but not compared, or benchmark), its seed, the inputs it hashed, what it
-# wrote, the chapters that read it, and whether it is up to date now, by the same test
-# `make` uses.
+# by `make verify`, run but not compared, or benchmark), its seed, the inputs it hashed (the
+# library modules it loaded, by folder, and any data it read), what it wrote, the chapters that
+# read it, and whether it is up to date now, by the same test `make` uses.
 
 # %%
-makefile = (ROOT / "Makefile").read_text().replace("\\\n", " ")
-GROUPS = {"MANIFESTS": "verified", "UNVERIFIED_MANIFESTS": "run, not compared",
-          "BENCH_MANIFESTS": "benchmark"}
-group_of = {}
-for var, label in GROUPS.items():
-    m = re.search(rf"^{var} :=(.*)$", makefile, re.M)
-    assert m, f"Makefile has no {var}"
-    group_of |= {Path(p).name: label for p in m.group(1).split()}
-
-
-def short(name: str) -> str:
-    """A library module, script or chapter by its stem; other inputs (data) by their path."""
-    return Path(name).stem if name.startswith(("lib/", "pipelines/", "chapters/")) else name
-
-
-rows, names = [], set()
-for path in sorted(ROOT.glob("data/*/*.manifest.json")):
-    man = json.loads(path.read_text())
-    name, folder = man["pipeline"], path.parent.name
-    names.add(name)
-    assert (ROOT / "pipelines" / f"{name}.py").exists(), f"{path}: no pipelines/{name}.py"
-    outs = [*man["artifacts"], *(f"{t} (timing)" for t in man["timing"])]
-    readers = [c for c in CHAPTERS if any(f"data/{folder}/{a}" in text[c.stem]
-                                          for a in [*man["artifacts"], *man["timing"]])]
-    why = [re.sub(r"^input (\S+) changed$", lambda m: short(m.group(1)), w)
-           for w in stale_inputs(path)]
-    rows.append([f"`{name}`", f"`data/{folder}/`", group_of.get(path.name, "not in Makefile"),
-                 "—" if man["seed"] is None else str(man["seed"]),
-                 ", ".join(short(i) for i in man["inputs"]), ", ".join(outs),
-                 ", ".join(f"[{c.number}]({c.stem}.html)" for c in readers) or "—",
-                 "up to date" if not why else "stale, changed: " + ", ".join(why)])
-table(["pipeline", "folder", "Makefile", "seed", "inputs hashed", "writes", "read by",
-       "now"], rows)
-never_run = sorted(p.stem for p in (ROOT / "pipelines").glob("*.py") if p.stem not in names)
-print("pipelines without a manifest in data/ yet:", never_run or "none")
+show_table(tour.pipeline_rows(CHAPTERS), index="pipeline")
+print("pipelines without a manifest in data/ yet:", tour.pipelines_without_manifest() or "none")
 v = versions()
 print("versions recorded in new manifests:", ", ".join(f"{k} {v[k]}" for k in sorted(v)))
+
+# %% [markdown]
+# Then the tests: each file under `tests/`, how many test functions it holds (a parametrised
+# test counts once) and the library folders it imports. `make test` runs them all; the
+# execution test of each chapter is in `test_chapters.py`.
+
+# %%
+suite = tour.suite_rows()
+show_table(suite, index="test file")
+print(f"{len(suite)} test files, {sum(r['tests'] for r in suite.values())} test functions")
+
+# %% [markdown]
+# Last, the rules `tests/test_layout.py` enforces on the tree, each with the value measured on it
+# now and where: a library module holds one idea in at most 500 lines, a function at most 80
+# (decorators and docstring included), no run of six non-trivial lines appears twice in the
+# library, methods import the machinery only to validate their input, and a chapter reads as
+# prose — no code cell over 25 non-blank lines and fewer lines of code than of prose. A "no" in
+# the last column fails `make test`. The second table measures every chapter.
+
+# %%
+show_table(tour.rule_rows(CHAPTERS), index="rule")
+show_table(tour.shape_rows(CHAPTERS), index="chapter", fmt=".2f")
 
 # %% [markdown]
 # **Adding a chapter.**
@@ -503,24 +328,33 @@ print("versions recorded in new manifests:", ", ".join(f"{k} {v[k]}" for k in so
 #    chapters. Its first markdown cell is `# Title` followed by `> summary` (at most 100
 #    characters): the index and this page read both. The number fixes the order; 90 and above
 #    are appendices.
-# 2. Put the method in a small library module, `lib/ftcbook/<idea>.py`: type hints, a short
-#    numpydoc docstring citing the source's equation numbers, clear `ValueError`s for wrong
-#    shapes, non-finite values or infeasible programs, and a checked status after every solve.
-#    Prefer a maintained library (scipy, python-control, cvxpy, CasADi, Drake) to hand-written
-#    code. Test it in `tests/test_<idea>.py` against an independent computation, with property
-#    tests (hypothesis) and the error paths.
-# 3. Keep the chapter's cells short and its prose your own; keep the source's notation and
-#    numbering. End with a claims table (every chapter numbered 1–89; front matter and
-#    appendices have none) — `ClaimsTable`, one `claims.add(...)` per claim, an
-#    `assert` on our value behind each, then `display(Markdown(claims.markdown()))` — and a
-#    short list of what the chapter adds.
+# 2. Put the method in the folder of the chapter's subject, `lib/ftcbook/<subject>/` (a new
+#    folder for a new subject, with an `__init__.py` whose docstring says what it holds), one
+#    module per idea and named after it: type hints, a short numpydoc docstring citing the
+#    source's equation numbers, clear `ValueError`s for wrong shapes, non-finite values or
+#    infeasible programs, and a checked status after every solve. A method imports the book's
+#    machinery only to validate its input, as `from ftcbook.book.checks import ...`; never the
+#    tables, claims or manifests. Prefer a maintained library (scipy, python-control, cvxpy,
+#    CasADi, Drake) to hand-written code. Test it in `tests/test_<idea>.py` against an
+#    independent computation, with property tests (hypothesis) and the error paths.
+# 3. Keep the chapter prose with short calls. The chapter's own computation goes in the same
+#    folder — a `study.py` that returns rows as dicts, a `figures.py` whose functions draw one
+#    source figure each (its number in the title) and return it — tested on values. Tables come
+#    from `ftcbook.book.tables.show_table(rows)`, never from f-string loops; keep the source's
+#    notation and numbering and the prose your own. End with a claims table (every chapter
+#    numbered 1–89; front matter and appendices have none): one
+#    `claims.add(what, where, theirs, ours, verdict, evidence=...)` per claim, where `evidence`
+#    is the computed test of the verdict (a false one raises), then `claims.show()` and a short
+#    list of what the chapter adds. Check the chapter's shape against the rules above.
 # 4. Anything that takes more than about a minute goes in `pipelines/<name>.py`: an `--out`
-#    argument, fixed seeds, results written with `ftcbook.book.manifest.write_json`, and a manifest
-#    from `write_manifest` naming every input. Add the manifest to `MANIFESTS` in the Makefile
-#    (or `BENCH_MANIFESTS` for timings), and read the results in the chapter with
+#    argument, fixed seeds, results written with `ftcbook.book.manifest.write_json`, and a
+#    manifest from `write_manifest` whose inputs are the script, `library_sources()` and any
+#    artifact it reads. Add the manifest to `MANIFESTS` in the Makefile (or `BENCH_MANIFESTS` for
+#    timings), and read the results in the chapter with
 #    `read_json("data/<folder>/<file>.json", "pipelines")`.
-# 5. Add the chapter's row to the source map of Sec. 1 (this page fails without it) and its
-#    new symbols to the notation table, then run `make test`.
+# 5. Add the chapter's entry to the source map of Sec. 1 (source, sections, home folder) and its
+#    paragraph to the findings — this page fails without them — and its new symbols to
+#    `ftcbook.book.notation`, then run `make test`.
 #
 # <a id="bibliography"></a>
 # ## 4. Bibliography

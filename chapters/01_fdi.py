@@ -20,30 +20,18 @@
 # %%
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Markdown, display
 
 from ftcbook.book.claims import ClaimsTable
 from ftcbook.book.manifest import read_json
+from ftcbook.book.tables import show_table
+from ftcbook.fdi import delayed_feedback, figures, lifted, study
 from ftcbook.fdi import example as ex
-from ftcbook.fdi import lifted
-from ftcbook.fdi import set_membership_fdi as fdi
-from ftcbook.fdi.delayed_feedback import (
-    InfeasibleDesign,
-    lmi_delayed_feedback,
-    minimise_delayed_loop_radius,
-)
-from ftcbook.sets.invariance import homothetic_rpi
+from ftcbook.fdi.design import paper_design
+from ftcbook.fdi.gains import match_printed_gains
+from ftcbook.fdi.references import circle_reference, setpoint_reference
+from ftcbook.fdi.separation import separation_holds, separation_margins
 
 claims = ClaimsTable("paper")  # the "claims checked" table, filled as claims are proved
-claim = claims.add
-
-
-def polygon(ax, Z, **style):
-    """Draw a planar zonotope as a closed polygon."""
-    V = Z.vertices_2d()
-    V = np.vstack([V, V[:1]])
-    ax.plot(V[:, 0], V[:, 1], **style)
-
 
 # %% [markdown]
 # ## 1. Plant, sensors and observers
@@ -70,22 +58,16 @@ def polygon(ax, Z, **style):
 # %%
 for C in ex.C:
     lifted.require_observable(ex.A, C)
-matches = sorted(fdi.match_printed_gains(), key=lambda m: m.sensor)
-rows = ["| sensor | printed gain $L^i$ | poles of $A - L^iC^i$ | poles that reproduce it | "
-        "re-designed gain |", "|---|---|---|---|---|"]
-for m in matches:
-    rows.append(f"| {m.sensor + 1} | {np.round(m.gain.ravel(), 3).tolist()} | "
-                f"{np.round(m.poles.real, 4).tolist()} | {m.reproducing_poles.tolist()} | "
-                f"{np.round(m.redesigned_gain.ravel(), 4).tolist()} |")
-display(Markdown("\n".join(rows)))
+matches = match_printed_gains()  # ordered by sensor
+show_table(study.gain_rows(matches))
 worst_out = max(m.range_violation for m in matches)
-assert [m.sensor for m in matches] == [0, 1, 2]
-assert all(np.allclose(np.round(m.redesigned_gain, 3), m.gain) for m in matches)
-assert 0 < worst_out < 2e-3
-claim("observer gains place the poles in [0.9, 0.95]", "Sec. 4", "yes",
-      f"the printed (rounded) gains of sensors 1 and 3 give 0.899 and 0.951, outside by "
-      f"{worst_out:.1e}; poles {{0.9, 0.95}}, {{0.94, 0.945}}, {{0.9, 0.95}} reproduce them",
-      "holds up to rounding")
+claims.add("observer gains place the poles in [0.9, 0.95]", "Sec. 4", "yes",
+           f"the printed (rounded) gains give poles "
+           f"{[np.round(m.poles.real, 3).tolist() for m in matches]}, outside by at most "
+           f"{worst_out:.1e}; poles {[m.reproducing_poles.tolist() for m in matches]} "
+           "reproduce them", "holds up to rounding",
+           evidence=[m.sensor for m in matches] == [0, 1, 2] and 0 < worst_out < 2e-3
+           and all(np.allclose(np.round(m.redesigned_gain, 3), m.gain) for m in matches))
 
 # %% [markdown]
 # Sensors 1 and 3 get the poles $0.9$ and $0.95$ — the ends of the stated range — and sensor 2
@@ -116,11 +98,12 @@ except lifted.ThetaNotInvertible as err:
     print("tau = 1 refused:", err)
 rho_paper = lifted.delayed_loop_spectral_radius(ex.A, ex.B, ex.K, ex.TAU)
 print(f"spectral radius of Gamma with the paper's K: {rho_paper:.4f}")
-assert ranks[2] == [2, 2, 2] and ranks[1] == [1, 1, 1] and rho_paper < 1
-claim("τ = 2 makes Θ^τ_{C^i,A} invertible", "Sec. 4", "yes",
-      "rank 2 for every sensor (τ = 1: Θ is 1×2)", "holds")
-claim("K of eq. (32) stabilises the delayed loop (7)", "eq. 32", "yes",
-      f"spectral radius of Γ = {rho_paper:.3f}", "holds")
+shape_1 = "×".join(map(str, lifted.theta(ex.C[0], ex.A, 1).shape))
+claims.add("τ = 2 makes Θ^τ_{C^i,A} invertible", "Sec. 4", "yes",
+           f"rank {ranks[2]} for the three sensors (τ = 1: Θ is {shape_1})", "holds",
+           evidence=ranks[2] == [2, 2, 2] and ranks[1] == [1, 1, 1])
+claims.add("K of eq. (32) stabilises the delayed loop (7)", "eq. 32", "yes",
+           f"spectral radius of Γ = {rho_paper:.3f}", "holds", evidence=rho_paper < 1)
 
 # %% [markdown]
 # **Re-designing $K$ by an LMI.** With $\zeta = (z_k, z_{k-1})$ the loop is
@@ -134,18 +117,19 @@ claim("K of eq. (32) stabilises the delayed loop (7)", "eq. 32", "yes",
 
 # %%
 try:
-    lmi_delayed_feedback(ex.A, ex.B, ex.TAU, rho=1.0)
+    delayed_feedback.lmi_delayed_feedback(ex.A, ex.B, ex.TAU, rho=1.0)
     lmi_ok = True
-except InfeasibleDesign as err:
+except delayed_feedback.InfeasibleDesign as err:
     lmi_ok = False
     print("LMI:", err)
-K_fast, rho_fast = minimise_delayed_loop_radius(ex.A, ex.B, ex.TAU, [ex.K, np.zeros((2, 2))])
+K_fast, rho_fast = delayed_feedback.minimise_delayed_loop_radius(
+    ex.A, ex.B, ex.TAU, [ex.K, np.zeros((2, 2))])
 print(f"direct minimisation: K = {np.round(K_fast, 3).tolist()}, spectral radius {rho_fast:.3f} "
       f"(paper: {rho_paper:.3f})")
-assert not lmi_ok and rho_fast < rho_paper
-claim("K from a static-output-feedback LMI", "Sec. 4 (Bara & Boutayeb)", "K of eq. (32)",
-      f"the slack-variable SOF LMI is infeasible; direct minimisation gives ρ = {rho_fast:.3f}",
-      "not reproduced; alternative given")
+claims.add("K from a static-output-feedback LMI", "Sec. 4 (Bara & Boutayeb)", "K of eq. (32)",
+           f"the slack-variable SOF LMI is infeasible; direct minimisation gives "
+           f"ρ = {rho_fast:.3f}", "not reproduced; alternative given",
+           evidence=not lmi_ok and rho_fast < rho_paper)
 
 # %% [markdown]
 # ## 3. Invariant sets (figs 2a and 2b)
@@ -169,64 +153,40 @@ claim("K from a static-output-feedback LMI", "Sec. 4 (Bara & Boutayeb)", "K of e
 # $S^{\tau,*}_z$ (13) on each of its delayed blocks.
 
 # %%
-design = fdi.paper_design(eps=1e-3, verify_tracking=True)
-rows = ["| set | s | α | certified ε | generators | RPI margin |", "|---|---|---|---|---|---|"]
-for i, (S, margin) in enumerate(zip(design.estimation, design.estimation_margins, strict=True)):
-    rows.append(f"| $\\tilde S^{i + 1}$ | {S.s} | {S.alpha:.2e} | {S.eps:.2e} | "
-                f"{S.Omega.n_generators} | {margin:+.1e} |")
-T = design.tracking
-rows.append(f"| $S^\\tau_z$ (4-D) | {T.s} | {T.alpha:.2e} | {T.eps:.2e} | "
-            f"{T.Omega.n_generators} | {design.tracking_margin:+.1e} |")
-display(Markdown("\n".join(rows)))
+design = paper_design(eps=1e-3, verify_tracking=True)
+show_table(study.invariant_set_rows(design), index="set",
+           fmt={"α": ".2e", "certified ε": ".2e", "RPI margin": "+.1e"})
 print("S^{tau,*}_z:", design.tracking_star_method)
-assert all(m > -1e-9 for m in design.estimation_margins) and design.tracking_margin > -1e-9
-assert all(S.eps <= 1e-3 for S in design.estimation) and T.eps <= 1e-3
-
-fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
-for i, S in enumerate(design.estimation):
-    polygon(a1, S.Omega, color=f"C{i}", label=f"$\\tilde S^{i + 1}$")
-polygon(a1, design.estimation_box, color="red", ls="--", label="box around the union")
-a1.set(title="Fig. 2a: estimation-error sets", xlabel="$\\tilde x_1$", ylabel="$\\tilde x_2$")
-a1.legend()
-for j, P in enumerate(design.tracking_projections):
-    polygon(a2, P, color=f"C{j}", label=f"projection on $z_{{k-{j}}}$")
-polygon(a2, design.tracking_star, color="red", ls="--", label="$S^{\\tau,*}_z$")
-a2.set(title="Fig. 2b: projections of $S^\\tau_z$ and their bound", xlabel="$z_1$",
-       ylabel="$z_2$")
-a2.legend()
-plt.tight_layout()
+min_margin = min(*design.estimation_margins, design.tracking_margin)
+eps_ok = all(S.eps <= 1e-3 for S in (*design.estimation, design.tracking))
+assert min_margin > -1e-9 and eps_ok
+figures.invariant_sets(design)
 plt.show()
 
 # %% [markdown]
+# How to read the table: $s$ is the number of terms of $F_s$ the algorithm needed, $\alpha$ the
+# contraction it reached, and the certified $\varepsilon$ bounds, in the infinity norm, how much
+# larger $\Omega$ can be than the true minimal set. The last column is the smallest facet
+# margin of the inclusion $\Gamma\Omega\oplus\Psi\Delta\subseteq\Omega$: non-negative up to
+# rounding means the set is invariant. Of the two projections of the lifted set in Fig. 2b one
+# contains the other (the line above the figure says which), so the convex hull
+# $S^{\tau,*}_z$ of (13) is that projection itself — exact, no outer bound needed.
+#
 # A set computed this way must contain every error the system can actually produce. We check
 # that by brute force: simulate (5) from zero with noise and disturbance at random vertices of
 # their boxes — the extreme inputs — for many steps, and test membership exactly.
 
 # %%
-rng = np.random.default_rng(0)
-worst = []
-for i, S in enumerate(design.estimation):
-    F = ex.A - design.L[i] @ ex.C[i]
-    x = np.zeros((2000, 2))
-    inside = True
-    for _ in range(300):
-        eta = rng.choice([-0.1, 0.1], size=(2000, 1))
-        w = rng.choice([-0.1, 0.1], size=(2000, 1))
-        x = x @ F.T - eta @ design.L[i].T + w @ ex.E.T
-        inside &= bool(S.Omega.contains(x, tol=1e-9).all())
-    worst.append(inside)
-print("2000 vertex-driven trajectories x 300 steps stay inside each S~^i:", worst)
-assert all(worst)
-homo = [homothetic_rpi(ex.A - design.L[i] @ ex.C[i],
-                       (-design.L[i] @ design.V[i]) + (ex.E @ design.W),
-                       design.estimation[i].Omega)[0] for i in range(3)]
+inside = study.vertex_driven_inside(design, rng=0, n_trajectories=2000, steps=300)
+print("2000 vertex-driven trajectories x 300 steps stay inside each S~^i:", inside)
+homo = study.homothety_scalings(design)
 print("homothety (Raković–Fiacchini idea): smallest invariant scaling of each S~^i:",
       np.round(homo, 4))
-assert all(g <= 1 + 1e-9 for g in homo)
-min_margin = min(*design.estimation_margins, design.tracking_margin)
-claim("RPI sets S~^i and S^τ_z (Raković–Fiacchini)", "Sec. 2.3, Fig. 2", "invariant",
-      f"ε ≤ 1e-3 certified, invariance margins ≥ {min_margin:.0e} (exact support-function "
-      "check)", "holds")
+claims.add("RPI sets S~^i and S^τ_z (Raković–Fiacchini)", "Sec. 2.3, Fig. 2", "invariant",
+           f"ε ≤ 1e-3 certified, invariance margins ≥ {min_margin:.0e} (exact support-function "
+           "check), no escape in brute force, homothety ≤ 1", "holds",
+           evidence=min_margin > -1e-9 and eps_ok and all(inside)
+           and all(g <= 1 + 1e-9 for g in homo))
 
 # %% [markdown]
 # ## 4. Residuals, their sets and the FDI obstacles
@@ -249,7 +209,7 @@ claim("RPI sets S~^i and S^τ_z (Raković–Fiacchini)", "Sec. 2.3, Fig. 2", "in
 # When the two never meet (16), $r^i_k\notin R^{i,H}$ is an unambiguous fault signal.
 # Equivalently (17): the reference prediction must stay out of the **obstacle**
 # $-V^{i,F,[\tau]}\oplus R^{i,H}$. Two choices of ours, both documented in
-# `set_membership_fdi`: the estimation-error term of (14) uses the box around all $\tilde S^j$
+# `ftcbook.fdi.design`: the estimation-error term of (14) uses the box around all $\tilde S^j$
 # (the switch may feed back any healthy estimator, not only the $i$-th as printed), and the
 # disturbance window of (10) has $\tau$ samples, $w_{[k-\tau,k-1]}$ (the printed
 # $w_{[k-\tau+1,k-1]}$ has one too few for $\Phi^\tau_{C^i,A,E}$; the proof of Lemma 2
@@ -259,50 +219,27 @@ claim("RPI sets S~^i and S^τ_z (Raković–Fiacchini)", "Sec. 2.3, Fig. 2", "in
 # invertible each obstacle can also be drawn in the state plane, as the paper's Fig. 3 does.
 
 # %%
-xbar, ubar = fdi.circle_reference(ex.A, ex.B, 25.0, 200, 400)
-margins = fdi.separation_margins(design, xbar, ubar)
-fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
-for i, ax in enumerate(axes):
-    polygon(ax, design.healthy[i], color="C0", label="$R^{i,H}$")
-    polygon(ax, design.obstacles[i], color="k", ls="--", label="obstacle (17)")
-    k_close = ex.TAU + int(np.nanargmin(margins[ex.TAU:, i]))   # closest approach
-    centres = -np.array([fdi.reference_output(design, i, xbar[k - ex.TAU], ubar[k - ex.TAU:k])
-                         for k in range(ex.TAU, 401)])
-    ax.plot(centres[:, 0], centres[:, 1], color="C3", lw=0.6, alpha=0.5,
-            label="centre of $R^{i,F}_k$ over k")
-    RF = fdi.faulty_residual_set(design, i, xbar[k_close - ex.TAU], ubar[k_close - ex.TAU:k_close])
-    polygon(ax, RF, color="C3", label=f"$R^{{i,F}}_k$ at its closest, k = {k_close}")
-    lo, hi = design.obstacles[i].interval_hull()
-    ax.set(xlim=(2 * lo[0], 2 * hi[0]), ylim=(2 * lo[1], 2 * hi[1]),
-           title=f"sensor {i + 1}: residual space", xlabel="$r_{k-1}$", ylabel="$r_k$")
-    ax.legend(fontsize=7, loc="upper left")
-plt.tight_layout()
+xbar, ubar = circle_reference(ex.A, ex.B, 25.0, 200, 400)
+margins = separation_margins(design, xbar, ubar)
+figures.residual_sets(design, xbar, ubar, margins)
 plt.show()
-
-fig, ax = plt.subplots(figsize=(6.5, 6.5))
-for i in range(3):
-    polygon(ax, fdi.obstacle_in_state_plane(design, i), color=f"C{i}", label=f"obstacle {i + 1}")
-    pts = np.array([fdi.state_plane_point(design, i, xbar[k - 2], ubar[k - 2:k])
-                    for k in range(2, 401)])
-    ax.plot(pts[:, 0], pts[:, 1], color=f"C{i}", lw=0.6, ls=":",
-            label=f"reference seen by sensor {i + 1}")
-ax.plot(xbar[:, 0], xbar[:, 1], "k-", lw=1, label="reference states")
-ax.set(title="cf. Fig. 3: obstacles mapped by $(\\Theta^\\tau_{C^i,A})^{-1}$",
-       xlabel="$x_1$", ylabel="$x_2$")
-ax.set_aspect("equal")
-ax.legend(fontsize=7)
+figures.state_plane_obstacles(design, xbar, ubar)
 plt.show()
 sep = np.nanmin(margins[ex.TAU:], axis=0)
 print("closest approach of the circle reference (r = 25, 200 samples a turn) to each obstacle:",
       np.round(sep, 3))
-assert np.all(sep > 0)
-xs, us = fdi.setpoint_reference(ex.A, ex.B, [0.0, 0.0], 50)
-assert not fdi.separation_holds(design, xs, us)
-claim("the circle reference keeps the separation (16)", "Sec. 4 / Fig. 3", "radius 25",
-      f"with 200 samples a turn: margins {np.round(sep, 2).tolist()} > 0; a set-point at the "
-      "origin violates (17)", "holds for this sampling")
+xs, us = setpoint_reference(ex.A, ex.B, [0.0, 0.0], 50)
+claims.add("the circle reference keeps the separation (16)", "Sec. 4 / Fig. 3", "radius 25",
+           f"with 200 samples a turn: margins {np.round(sep, 2).tolist()} > 0; a set-point at "
+           "the origin violates (17)", "holds for this sampling",
+           evidence=np.all(sep > 0) and not separation_holds(design, xs, us))
 
 # %% [markdown]
+# The three panels show the condition directly: the faulty set $R^{i,F}_k$ travels with the
+# reference (its centre traces the red curve) and must never touch the dashed obstacle. At the
+# sampling chosen here it stays clear for every sensor; the printed margins are distances in
+# residual space, a lower bound on the gap.
+#
 # How fast the reference moves matters: the residual prediction mixes $\bar x$ and $\bar u$, so
 # the same circle run more slowly (400 samples a turn) enters the obstacles. Keeping the
 # reference out of them is the governor's job (next chapter).
@@ -321,59 +258,39 @@ claim("the circle reference keeps the separation (16)", "Sec. 4 / Fig. 3", "radi
 
 # %%
 T_run = 900
-xbar, ubar = fdi.circle_reference(ex.A, ex.B, 25.0, 200, T_run)
+xbar, ubar = circle_reference(ex.A, ex.B, 25.0, 200, T_run)
 faults = [(0, 100, 160), (1, 400, 460), (2, 700, 760)]
-recovery = [fdi.recovery_steps(design, i, fdi.fault_error_bound(design, i, xbar[on:end]))
-            for i, on, end in faults]
-dwell = max(recovery) + ex.TAU - 1
+recovery, dwell = study.recovery_dwell(design, xbar, faults)
 print("samples each repaired observer needs to re-enter its set:", recovery, "-> dwell", dwell)
-star = fdi.Membership.of(design.tracking_star)
-results = {}
-for name, dw in (("paper's switch (dwell 0)", 0), (f"dwell {dwell}", dwell)):
-    sim = fdi.simulate_fdi(design, xbar, ubar, faults=faults, rng=3, n_trials=200, dwell=dw)
-    z = sim.x - xbar[None]
-    inside = star.contains(z.reshape(-1, 2)).reshape(z.shape[:2]).mean()
-    healthy_flags = sum(int(sim.flagged[:, ex.TAU:on, i].sum()) for i, on, _ in faults)
-    delays = [int(max(np.argmax(sim.flagged[b, on:, i]) for b in range(200)))
-              for i, on, _ in faults]
-    results[name] = (sim, inside, healthy_flags, delays, float(np.abs(z).max()))
-rows = ["| switch | z in $S^{\\tau,*}_z$ | flags on sensors before their fault | worst detection "
-        "delay | max abs z |", "|---|---|---|---|---|"]
-for name, (_, inside, hf, dl, zmax) in results.items():
-    rows.append(f"| {name} | {100 * inside:.2f} % of samples | {hf} | {max(dl)} samples | "
-                f"{zmax:.2f} |")
-display(Markdown("\n".join(rows)))
-sim_paper, sim_dwell = (results[k][0] for k in results)
-assert results[f"dwell {dwell}"][1] == 1.0 and results[f"dwell {dwell}"][2] == 0
-assert max(results[f"dwell {dwell}"][3]) <= ex.TAU - 1
-assert results["paper's switch (dwell 0)"][1] < 1.0 and results["paper's switch (dwell 0)"][2] > 0
-claim("exact FDI: no false alarm, detection within τ", "Sec. 3, (16)", "guaranteed",
-      f"200 runs: detection at the onset sample, 0 false flags, z always in S^τ,* — only with "
-      f"a dwell of {dwell} samples after a fault", "holds with a dwell")
-_, inside0, flags0, _, _ = results["paper's switch (dwell 0)"]
-claim("switch re-admits an estimator once its residual is healthy", "Fig. 1 / Sec. 2",
-      "implicit", f"with dwell 0 the tracking error leaves S^τ,* ({100 * (1 - inside0):.1f} % "
-      f"of samples) and healthy sensors are flagged {flags0} times", "does not hold; corrected")
+paper = study.switch_run(design, xbar, ubar, faults, dwell=0, rng=3, n_trials=200)
+fixed = study.switch_run(design, xbar, ubar, faults, dwell=dwell, rng=3, n_trials=200)
+runs = {"paper's switch (dwell 0)": paper, f"dwell {dwell}": fixed}
+show_table(study.switch_rows(runs), index="switch", fmt=".2f")
+claims.add("exact FDI: no false alarm, detection within τ", "Sec. 3, (16)", "guaranteed",
+           f"200 runs: worst detection delay {max(fixed.delays)} samples, "
+           f"{fixed.flags_before_fault} false flags, z always in S^τ,* — only with a dwell of "
+           f"{dwell} samples after a fault", "holds with a dwell",
+           evidence=fixed.inside_star == 1.0 and fixed.flags_before_fault == 0
+           and max(fixed.delays) <= ex.TAU - 1)
+claims.add("switch re-admits an estimator once its residual is healthy", "Fig. 1 / Sec. 2",
+           "implicit", f"with dwell 0 the tracking error leaves S^τ,* "
+           f"({100 * (1 - paper.inside_star):.1f} % of samples) and healthy sensors are flagged "
+           f"{paper.flags_before_fault} times", "does not hold; corrected",
+           evidence=paper.inside_star < 1.0 and paper.flags_before_fault > 0)
+
+# %% [markdown]
+# The two rows differ only in the switch. With the paper's rule a repaired sensor's estimator
+# returns to the feedback the moment its residual looks healthy, while its error is still far
+# outside $\tilde S^i$: the tracking error then leaves $S^{\tau,*}_z$, the healthy residual sets
+# stop bounding anything, and sensors that are still healthy are flagged. With the dwell none of
+# this happens, and every loss is flagged at its onset. The dwell is long — several times the
+# length of a fault — because it bounds the worst repaired error, not the typical one. The figure
+# shows one trial: each panel is a residual's margin to its healthy set (above zero: flagged),
+# and the last one which estimator the switch feeds back under each rule.
 
 # %%
-b = 0
-fig, axes = plt.subplots(4, 1, figsize=(12, 9), sharex=True)
-t = np.arange(T_run)
-for i in range(3):
-    margin = design.healthy_test[i].margin(sim_dwell.residual[b, ex.TAU:, i])
-    axes[i].plot(t[ex.TAU:], margin, lw=0.8)
-    axes[i].axhline(0, color="k", lw=0.6)
-    for j, on, end in faults:
-        if j == i:
-            axes[i].axvspan(on, end, color="red", alpha=0.15, label="sensor lost")
-    axes[i].set_ylabel(f"sensor {i + 1}\nmargin to $R^{{{i + 1},H}}$")
-    axes[i].legend(loc="upper right", fontsize=7)
-axes[3].step(t, sim_dwell.selected[b] + 1, where="post", label=f"dwell {dwell}")
-axes[3].step(t, sim_paper.selected[b] + 1, where="post", alpha=0.6, label="dwell 0")
-axes[3].set(ylabel="estimator fed back", xlabel="sample k", yticks=[1, 2, 3])
-axes[3].legend(fontsize=7)
-fig.suptitle("Residual tests (positive: outside the healthy set, i.e. fault) and the switch")
-plt.tight_layout()
+figures.residual_tests(design, fixed.sim, faults,
+                       {f"dwell {dwell}": fixed.sim, "dwell 0": paper.sim}, trial=0)
 plt.show()
 
 # %% [markdown]
@@ -386,21 +303,14 @@ plt.show()
 
 # %%
 bench = read_json("data/fdi/bench_rpi.json", "bench")
-rows = ["| sensor | ε | s | generators | vertices | ours | baseline | baseline / ours |",
-        "|---|---|---|---|---|---|---|---|"]
-ratios = []
-for sensor, entry in bench["sensors"].items():
-    for eps, r in entry["results"].items():
-        ratios.append(r["ratio_baseline_over_ours"])
-        rows.append(f"| {sensor} | {float(eps):.0e} | {r['s']} | {r['generators']} | "
-                    f"{r['vertices_baseline']} | {1e3 * r['seconds_ours']:.2f} ms | "
-                    f"{1e3 * r['seconds_baseline']:.1f} ms | {r['ratio_baseline_over_ours']:.0f} |")
-        assert r["support_rel_diff"] < 1e-9 and r["rpi_margin"] > -1e-9
-display(Markdown("\n".join(rows)))
+rows = study.bench_rows(bench)
+show_table(rows, fmt={"ε": ".0e", "ours (ms)": ".2f", "baseline (ms)": ".1f",
+                      "baseline / ours": ".0f"})
+ratios = [r["baseline / ours"] for r in rows]
 print(f"best of {bench['repeats']} runs on {bench['machine']['cpu_count']} cores")
-claim("zonotope mRPI at least 10x faster than vertex enumeration", "our target", "—",
-      f"{min(ratios):.0f}x to {max(ratios):.0f}x (measured)",
-      "met" if min(ratios) >= 10 else "not met")
+claims.add("zonotope mRPI at least 10x faster than vertex enumeration", "our target", "—",
+           f"{min(ratios):.0f}x to {max(ratios):.0f}x (measured), the same sets",
+           "met" if min(ratios) >= 10 else "not met", evidence=study.bench_sets_agree(bench))
 
 # %% [markdown]
 # ## 7. A fault campaign: does the guarantee hold on every draw?
@@ -416,28 +326,19 @@ claim("zonotope mRPI at least 10x faster than vertex enumeration", "our target",
 
 # %%
 camp = read_json("data/fdi/campaign.json", "pipelines")
-order = [("separated", "reference keeps (16), dwell"), ("violated", "reference violates (16)"),
-         ("no_dwell", "reference keeps (16), no dwell"), ("recovery", "repair, then trust again")]
-rows = ["| campaign | trials | healthy tests | false alarms | faulty windows | missed | worst "
-        "delay | z outside $S^{\\tau,*}_z$ |", "|---|---|---|---|---|---|---|---|"]
-for key, label in order:
-    c = camp[key]["counts"]
-    rows.append(f"| {label} | {c['trials']} | {c['healthy_tests']} | {c['false_alarms']} | "
-                f"{c['faulty_tests']} | {c['missed_detections']} | {c['max_delay']} | "
-                f"{c['tracking_outside_Sstar']} |")
-display(Markdown("\n".join(rows)))
+show_table(study.campaign_rows(camp), index="campaign")
 sep_c, vio_c, nod_c = (camp[k]["counts"] for k in ("separated", "violated", "no_dwell"))
 print(f"{camp['trials_total']} trials in all (seed {camp['seed']})")
-assert sep_c["false_alarms"] == 0 and sep_c["missed_detections"] == 0
-assert sep_c["max_delay"] <= ex.TAU - 1 and sep_c["tracking_outside_Sstar"] == 0
-assert vio_c["missed_detections"] > 0 and vio_c["missed_where_separated"] == 0
 assert nod_c["false_alarms"] > 0
-claim("no false alarm and no missed detection where (16) holds", "Sec. 3", "guaranteed",
-      f"{sep_c['trials']} trials: 0 false alarms in {sep_c['healthy_tests']} tests, 0 missed in "
-      f"{sep_c['faulty_tests']} faulty windows, delay ≤ {sep_c['max_delay']}", "holds")
-claim("violating (16) breaks the guarantee", "Sec. 3", "implied",
-      f"{vio_c['missed_detections']} missed detections, all at samples where (17) fails; "
-      f"delays up to {vio_c['max_delay']}", "holds")
+claims.add("no false alarm and no missed detection where (16) holds", "Sec. 3", "guaranteed",
+           f"{sep_c['trials']} trials: 0 false alarms in {sep_c['healthy_tests']} tests, 0 missed "
+           f"in {sep_c['faulty_tests']} faulty windows, delay ≤ {sep_c['max_delay']}", "holds",
+           evidence=sep_c["false_alarms"] == 0 and sep_c["missed_detections"] == 0
+           and sep_c["max_delay"] <= ex.TAU - 1 and sep_c["tracking_outside_Sstar"] == 0)
+claims.add("violating (16) breaks the guarantee", "Sec. 3", "implied",
+           f"{vio_c['missed_detections']} missed detections, all at samples where (17) fails; "
+           f"delays up to {vio_c['max_delay']}", "holds",
+           evidence=vio_c["missed_detections"] > 0 and vio_c["missed_where_separated"] == 0)
 
 # %% [markdown]
 # Where the separation holds the campaign finds nothing: not one false alarm, not one missed
@@ -449,7 +350,7 @@ claim("violating (16) breaks the guarantee", "Sec. 3", "implied",
 # ## Claims checked
 
 # %%
-display(Markdown(claims.markdown()))
+claims.show()
 assert len(claims) >= 10
 
 # %% [markdown]

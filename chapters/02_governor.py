@@ -16,34 +16,31 @@
 # two of them — it **cuts the corner**. The paper asks instead that the whole segment between two
 # consecutive slow points miss the obstacle, and writes that as a bilevel program whose inner
 # problem is a small linear program.
+#
+# The heavy work — one turn of the circle for every method, the baselines and the closed loop
+# with faults — is done by the pipelines `governor_run`, `governor_baselines` and
+# `governor_fdi_loop`; this page reads their artifacts, recomputes the small checks, and draws
+# the figures with `ftcbook.governor.figures`.
 
 # %%
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Markdown, display
 
 from ftcbook.book.claims import ClaimsTable
 from ftcbook.book.manifest import read_json
+from ftcbook.book.tables import show_table
 from ftcbook.fdi import example as ex
-from ftcbook.fdi import set_membership_fdi as fdi
-from ftcbook.governor import governor as gv
+from ftcbook.fdi.design import paper_design
+from ftcbook.governor import figures, study
+from ftcbook.governor.slow_model import slow_model
 
 claims = ClaimsTable("paper")  # the "claims checked" table, filled as claims are proved
-claim = claims.add
-design = fdi.paper_design()
-model = gv.slow_model()
+design, model = paper_design(), slow_model()
 runs = read_json("data/governor/runs.json", "pipelines")
 timing = read_json("data/governor/timing.json", "pipelines")
 base = read_json("data/governor/baselines.json", "pipelines")
 base_t = read_json("data/governor/baselines_timing.json", "pipelines")
-
-
-def polygon(ax, Z, **style):
-    """Draw a planar zonotope as a closed polygon."""
-    V = Z.vertices_2d()
-    V = np.vstack([V, V[:1]])
-    ax.plot(V[:, 0], V[:, 1], **style)
-
+loop = read_json("data/governor/fdi_loop.json", "pipelines")
 
 # %% [markdown]
 # ## 1. The slow model and the mapped point
@@ -56,23 +53,18 @@ def polygon(ax, Z, **style):
 # (20)–(21). The paper assumes $N > \tau$ for this; its example has $N = \tau = 2$. The window of
 # $\tau$ held inputs lies inside one hold interval whenever $\tau \le N$, so (21) is still exact
 # at the slow samples — and only there: in between, the window straddles two held inputs.
+#
+# Both statements are checked on random states and inputs: the slow model against $N$ fast
+# steps, and the mapped point against the fast-rate prediction at every slow sample.
 
 # %%
-rng = np.random.default_rng(4)
-x0 = rng.uniform(-20, 20, 2)
-U = rng.uniform(-10, 10, (8, 2))
-err = gv.held_window_error(design, model, x0, U)
-X = model.simulate(x0, U)
-fast = x0.copy()
-for u in U:
-    for _ in range(ex.N_SLOW):
-        fast = ex.A @ fast + ex.B @ u
-slow_gap = np.abs(X[-1] - fast).max()
-print(f"slow model vs {ex.N_SLOW} fast steps: {slow_gap:.1e}; (21) at the slow samples: {err:.1e}")
-assert slow_gap < 1e-9 and err < 1e-10
-claim("(21) needs N > τ", "Sec. 3.1", "N > τ assumed, example N = τ = 2",
-      f"exact at slow samples for τ ≤ N (error {err:.0e}); only there when N = τ",
-      "holds in a weaker form")
+chk = study.slow_model_check(design, model)
+print(f"slow model vs {model.N} fast steps: {chk['slow_gap']:.1e}; (21) at the slow samples: "
+      f"{chk['window_error']:.1e}")
+claims.add("(21) needs N > τ", "Sec. 3.1", "N > τ assumed, example N = τ = 2",
+           f"exact at slow samples for τ ≤ N (error {chk['window_error']:.0e}); only there when "
+           "N = τ", "holds in a weaker form",
+           evidence=chk["slow_gap"] < 1e-9 and chk["window_error"] < 1e-10)
 
 # %% [markdown]
 # ## 2. The ideal reference is not diagnosable
@@ -84,10 +76,10 @@ claim("(21) needs N > τ", "Sec. 3.1", "N > τ assumed, example N = τ = 2",
 ideal = runs["ideal_reference"]
 print(f"the ideal circle breaks (17) at {ideal['violating_instants']} of "
       f"{ideal['fast_instants']} fast instants (worst margin {ideal['min_margin']:.3f})")
-assert ideal["violating_instants"] > 0
-claim("the ideal circle needs governing", "Sec. 4, Fig. 3", "implied",
-      f"(17) fails at {ideal['violating_instants']} of {ideal['fast_instants']} fast instants",
-      "holds")
+claims.add("the ideal circle needs governing", "Sec. 4, Fig. 3", "implied",
+           f"(17) fails at {ideal['violating_instants']} of {ideal['fast_instants']} fast "
+           "instants", "holds", evidence=ideal["violating_instants"] > 0)
+
 # %% [markdown]
 # ## Why the KKT route is hard, and how the dual avoids it
 #
@@ -111,8 +103,7 @@ claim("the ideal circle needs governing", "Sec. 4, Fig. 3", "implied",
 # holds if and only if the dual of (25) has a feasible point with value $\ge 1 + \delta$; so it
 # suffices to add the dual's variables and its (bilinear, since $\xi$ is a variable) feasibility
 # constraints to the governor's program. No complementarity, no relaxation loop: one smooth NLP.
-
-# %% [markdown]
+#
 # ## 3. Three governors, two baselines, one certificate
 #
 # Every method solves (22) — quadratic tracking of the circle ($Q = R = I$), $|\bar u| \le 10$,
@@ -128,7 +119,7 @@ claim("the ideal circle needs governing", "Sec. 4, Fig. 3", "implied",
 # - **SCIP** (baseline): the exact nonconvex step solved to global optimality, on a few steps.
 #
 # - **MPCC** (27), the paper's route: each inner LP replaced by its KKT system (306
-#   complementarity pairs a step), solved through the `ftcbook.mpcc.mpcc` layer (checked on eight
+#   complementarity pairs a step), solved through the `ftcbook.mpcc` layer (checked on eight
 #   MacMPEC problems) by the Scholtes relaxation under IPOPT and by SNOPT with Drake's native
 #   complementarity constraint (IPOPT refuses that constraint). Both run over the whole turn;
 #   every plan is re-checked by the LP (25). When the last relaxed NLP leaves a complementarity
@@ -139,65 +130,54 @@ claim("the ideal circle needs governing", "Sec. 4, Fig. 3", "implied",
 #   chooses every obstacle's side globally (for its conservative facet choice), the NLP then
 #   frees the separating direction and removes the cost approximation.
 #
-# Whatever produced a step, a **certificate** independent of the solvers checks it against the
-# *exact* obstacles (about 1400 facets each): the fast-rate reference outputs between the slow
-# samples, 200 points of every segment, and the exact LP (25) solved by HiGHS. A step that passes
-# at its slow samples but fails here *cut a corner*.
+# All of them solve the same step — the same slow model, mapped points, polygons, segments and
+# cost (`ftcbook.governor.step`) — so their costs can be compared directly. Whatever produced a
+# step, a **certificate** independent of the solvers checks it against the *exact* obstacles
+# (about 1400 facets each): the fast-rate reference outputs between the slow samples, 200 points
+# of every segment, and the exact LP (25) solved by HiGHS. A step that passes at its slow samples
+# but fails here *cut a corner*. One turn of the circle, every method:
 
 # %%
-rows = ["| method | steps | certified | corner cuts | failures | total cost | solve time median / "
-        "p95 / max |", "|---|---|---|---|---|---|---|"]
-for key, label in (("pointwise", "point-wise"), ("dual", "dual"),
-                   ("dual_remark6", "dual, obstacles enlarged by 0.05 (Remark 6)"),
-                   ("dual_remark6_max", "dual, enlarged by the measured deviation (Remark 6)"),
-                   ("dual_rate_limited",
-                    f"dual with the rate bound \\|Δū\\| ≤ {runs['settings']['rate_bound']}"),
-                   ("mpcc_scholtes", "MPCC (27), Scholtes relaxation, IPOPT"),
-                   ("mpcc_snopt", "MPCC (27), SNOPT native complementarity")):
-    s = runs["runs"][key]["summary"]
-    t = np.array(timing[key]["per_step"])
-    rows.append(f"| {label} | {s['steps']} | {s['certified_steps']} | {s['corner_cuts']} | "
-                f"{s['failures']} | {s['total_cost']:.4g} | {1e3 * np.median(t):.1f} / "
-                f"{1e3 * np.percentile(t, 95):.1f} / {1e3 * t.max():.0f} ms |")
-for key, label in (("milp", "big-M MILP (HiGHS)"), ("milp_dual", "MILP-seeded dual")):
-    steps = base[key]["steps"]
-    t = np.array([st["solve_time"] for st in base_t[key]])
-    rows.append(f"| {label} | {len(steps)} | {sum(st['certified'] for st in steps)} | "
-                f"{sum(st['corner_cut'] for st in steps)} | "
-                f"{sum(st['status'] != 'optimal' for st in steps)} | "
-                f"{sum(st['cost'] for st in steps):.4g} | {1e3 * np.median(t):.1f} / "
-                f"{1e3 * np.percentile(t, 95):.1f} / {1e3 * t.max():.0f} ms |")
-display(Markdown("\n".join(rows)))
+show_table(study.method_rows(runs, timing, base, base_t), fmt={"total cost": ".4g"})
 pw, du = runs["runs"]["pointwise"]["summary"], runs["runs"]["dual"]["summary"]
 r6 = runs["runs"]["dual_remark6_max"]["summary"]
 assert pw["corner_cuts"] > du["corner_cuts"] and r6["corner_cuts"] == 0
-sub = runs["settings"]["mpcc_steps"]
-t_dual = np.median(np.array(timing["dual"]["per_step"])[:sub])
-speed = {m: float(np.median(timing[m]["per_step"]) / t_dual) for m in ("mpcc_scholtes",
-                                                                       "mpcc_snopt")}
-cost_dual = sum(r["cost"] for r in runs["runs"]["dual"]["records"][:sub])
-cost_mpcc = {m: runs["runs"][m]["summary"]["total_cost"] for m in speed}
-print(f"first {sub} steps: median time / dual's — Scholtes {speed['mpcc_scholtes']:.1f}x, SNOPT "
-      f"{speed['mpcc_snopt']:.2f}x; total cost dual {cost_dual:.2f}, Scholtes "
-      f"{cost_mpcc['mpcc_scholtes']:.2f}, SNOPT {cost_mpcc['mpcc_snopt']:.2f}")
-assert speed["mpcc_scholtes"] > 5
-sch = runs["runs"]["mpcc_scholtes"]
-n_pol = sum(r["polished"] for r in sch["records"])
-print(f"Scholtes steps finished by the active-set polish: {n_pol} of {sub}; fallbacks "
-      f"{sch['summary']['failures']} {sch['summary']['statuses']}")
-claim("dual reformulation at least 5x faster than the MPCC route", "our target", "—",
-      f"Scholtes/IPOPT {speed['mpcc_scholtes']:.0f}x slower than the dual; SNOPT-LCC "
-      f"{speed['mpcc_snopt']:.2f}x (as fast, but stops at worse local points)",
-      "met against Scholtes, not against SNOPT")
-claim("segment exclusion avoids corner cutting", "Sec. 3.2, Fig. 3", "yes",
-      f"point-wise: {pw['corner_cuts']} corner cuts in {pw['steps']} steps; dual segment "
-      f"exclusion: {du['corner_cuts']} (all from curvature)", "holds up to curvature")
-claim("inter-samples lie close to the segments for N = 2", "Sec. 4, Fig. 4", "close enough",
-      f"deviation up to {du['max_deviation']:.2f}; {du['corner_cuts']} steps fail the exact "
-      "check because of it", "does not hold exactly")
-claim("enlarging by the deviation certifies (Remark 6)", "Remark 6", "suggested",
-      f"all {r6['certified_steps']} steps certified, but cost {r6['total_cost']:.3g} vs "
-      f"{du['total_cost']:.3g} and {r6['failures']} fallbacks", "holds, at a price")
+
+# %% [markdown]
+# The paper's own route is the slow one. Over the same steps, the median solve time of each
+# MPCC method relative to the dual's, and the total costs they reach:
+
+# %%
+mc = study.mpcc_comparison(runs, timing)
+speed, cost = mc["speed"], mc["cost"]
+print(f"first {mc['steps']} steps: median time / dual's — Scholtes {speed['mpcc_scholtes']:.1f}x, "
+      f"SNOPT {speed['mpcc_snopt']:.2f}x; total cost dual {mc['cost_dual']:.2f}, Scholtes "
+      f"{cost['mpcc_scholtes']:.2f}, SNOPT {cost['mpcc_snopt']:.2f}")
+print(f"Scholtes steps finished by the active-set polish: {mc['polished']} of {mc['steps']}; "
+      f"fallbacks {mc['failures']} {mc['statuses']}")
+claims.add("dual reformulation at least 5x faster than the MPCC route", "our target", "—",
+           f"Scholtes/IPOPT {speed['mpcc_scholtes']:.0f}x slower than the dual; SNOPT-LCC "
+           f"{speed['mpcc_snopt']:.2f}x (as fast, but stops at worse local points)",
+           "met against Scholtes, not against SNOPT",
+           evidence=speed["mpcc_scholtes"] > 5 > speed["mpcc_snopt"])
+
+# %% [markdown]
+# SNOPT on the exact complementarity is as fast as the dual but stops at worse stationary
+# points; Scholtes' continuation reaches the dual's plans at many times its cost in time. What
+# the certificate says about the plans themselves:
+
+# %%
+claims.add("segment exclusion avoids corner cutting", "Sec. 3.2, Fig. 3", "yes",
+           f"point-wise: {pw['corner_cuts']} corner cuts in {pw['steps']} steps; dual segment "
+           f"exclusion: {du['corner_cuts']} (all from curvature)", "holds up to curvature",
+           evidence=pw["corner_cuts"] > du["corner_cuts"])
+claims.add("inter-samples lie close to the segments for N = 2", "Sec. 4, Fig. 4", "close enough",
+           f"deviation up to {du['max_deviation']:.2f}; {du['corner_cuts']} steps fail the exact "
+           "check because of it", "does not hold exactly", evidence=du["corner_cuts"] > 0)
+claims.add("enlarging by the deviation certifies (Remark 6)", "Remark 6", "suggested",
+           f"all {r6['certified_steps']} steps certified, but cost {r6['total_cost']:.3g} vs "
+           f"{du['total_cost']:.3g} and {r6['failures']} fallbacks", "holds, at a price",
+           evidence=r6["corner_cuts"] == 0 and r6["total_cost"] > du["total_cost"])
 
 # %% [markdown]
 # Point-wise exclusion is cheap and cuts corners; segment exclusion through the dual removes
@@ -221,27 +201,7 @@ claim("enlarging by the deviation certifies (Remark 6)", "Remark 6", "suggested"
 # point $\xi^i_\ell$. The ideal circle's points enter the obstacles; the governed ones go around.
 
 # %%
-xi = {}
-for key in ("pointwise", "dual"):
-    recs = runs["runs"][key]["records"]
-    X = np.array([r["x"] for r in recs])
-    U = np.array([r["u"] for r in recs])
-    xi[key] = gv.mapped_points(design, model, X, U)      # (steps, sensors, 2)
-cuts = runs["runs"]["pointwise"]["summary"]["corner_cut_steps"]
-fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
-for i, ax in enumerate(axes):
-    polygon(ax, design.obstacles[i], color="k", label="exact obstacle (17)")
-    ax.plot(*xi["pointwise"][:, i].T, ".-", color="C3", lw=0.6, ms=3, label="point-wise")
-    ax.plot(*xi["dual"][:, i].T, ".-", color="C0", lw=0.6, ms=3, label="dual (segments)")
-    for k in cuts:
-        if k > 0:
-            ax.plot(*xi["pointwise"][k - 1:k + 1, i].T, color="C3", lw=2.5)
-    lo, hi = design.obstacles[i].interval_hull()
-    ax.set(xlim=(1.6 * lo[0], 1.6 * hi[0]), ylim=(1.6 * lo[1], 1.6 * hi[1]),
-           title=f"sensor {i + 1}: governed points near the obstacle",
-           xlabel="$\\xi_1$", ylabel="$\\xi_2$")
-    ax.legend(fontsize=7)
-plt.tight_layout()
+figures.governed_points(design, model, runs)
 plt.show()
 
 # %% [markdown]
@@ -250,46 +210,32 @@ plt.show()
 # work: the fast inter-sample (open circle) leaves the straight segment and grazes the obstacle.
 
 # %%
-k_bad = runs["runs"]["dual"]["summary"]["corner_cut_steps"][0]
-xbar_f = np.array(runs["runs"]["dual"]["xbar"])
-ubar_f = np.array(runs["runs"]["dual"]["ubar"])
-yf = fdi.reference_outputs(design, xbar_f, ubar_f)        # fast-rate predictions (T+1, S, 2)
-margins_f = fdi.separation_margins(design, xbar_f, ubar_f)
-i_bad = int(np.nanargmin(margins_f[ex.N_SLOW * k_bad:ex.N_SLOW * (k_bad + 2)].min(axis=0)))
-fig, ax = plt.subplots(figsize=(6, 5))
-polygon(ax, design.obstacles[i_bad], color="k", label="exact obstacle")
-lo_k, hi_k = max(ex.TAU, ex.N_SLOW * (k_bad - 3)), ex.N_SLOW * (k_bad + 4)
-ks = np.arange(lo_k, hi_k)
-slow = ks[(ks - ex.TAU) % ex.N_SLOW == 0]
-ax.plot(*yf[slow, i_bad].T, "s-", color="C0", label="slow samples and segments")
-ax.plot(*yf[ks, i_bad].T, "o", mfc="none", color="C1", label="fast samples (19)")
-pts = yf[ks, i_bad]
-pad = 0.3 * np.ptp(pts, axis=0).max()
-ax.set(xlim=(pts[:, 0].min() - pad, pts[:, 0].max() + pad),
-       ylim=(pts[:, 1].min() - pad, pts[:, 1].max() + pad),
-       title=f"cf. Fig. 4: step {k_bad}, sensor {i_bad + 1}")
-ax.legend(fontsize=8)
+figures.curvature_zoom(design, model, runs)
 plt.show()
-amb = {}
-for key in ("pointwise", "dual"):
-    xb, ub = (np.array(runs["runs"][key][n]) for n in ("xbar", "ubar"))
-    amb[key] = int(np.sum(fdi.separation_margins(design, xb, ub)[ex.TAU:] <= 0))
+
+# %% [markdown]
+# The a priori bound of Remark 6, with and without the state's part, against the deviation the
+# dual run actually shows; then the rate-limited run, and how many fast instants of each
+# governed reference still break (17):
+
+# %%
 cb = {k: np.asarray(v) for k, v in runs["curvature_bound_a_priori"].items()}
-rl = runs["runs"]["dual_rate_limited"]["summary"]
+rl, bound = runs["runs"]["dual_rate_limited"]["summary"], runs["settings"]["rate_bound"]
 print(f"a priori deviation bound per sensor: input box {np.round(cb['box'], 2)}; with "
-      f"|Δu| ≤ {runs['settings']['rate_bound']}: {np.round(cb['rate_bound'], 2)} (state part "
-      f"removed: {np.round(cb['rate_bound_no_state'], 2)}); measured in the dual run ≤ "
+      f"|Δu| ≤ {bound}: {np.round(cb['rate_bound'], 2)} (state part removed: "
+      f"{np.round(cb['rate_bound_no_state'], 2)}); measured in the dual run ≤ "
       f"{du['max_deviation']:.2f}")
 print(f"rate-limited dual: certified {rl['certified_steps']}/{rl['steps']}, cost "
       f"{rl['total_cost']:.4g} (dual {du['total_cost']:.4g}), largest deviation "
       f"{rl['max_deviation']:.2f}")
-assert np.allclose(cb["rate_bound"], cb["rate_bound_no_state"])
-assert cb["rate_bound"].min() > 2 * du["max_deviation"]
-claim("a rate bound makes the enlargement useful", "Remark 6 (our question)", "—",
-      f"a priori bound ≥ {cb['rate_bound'].min():.2f} with |Δu| ≤ "
-      f"{runs['settings']['rate_bound']}; rate-limited dual costs {rl['total_cost']:.3g} vs "
-      f"{du['total_cost']:.3g}, {rl['certified_steps']}/{rl['steps']} certified",
-      "does not hold" if rl["total_cost"] > du["total_cost"] else "holds")
+claims.add("a rate bound makes the enlargement useful", "Remark 6 (our question)", "—",
+           f"a priori bound ≥ {cb['rate_bound'].min():.2f} with |Δu| ≤ {bound}; rate-limited "
+           f"dual costs {rl['total_cost']:.3g} vs {du['total_cost']:.3g}, "
+           f"{rl['certified_steps']}/{rl['steps']} certified",
+           "does not hold" if rl["total_cost"] > du["total_cost"] else "holds",
+           evidence=np.allclose(cb["rate_bound"], cb["rate_bound_no_state"])
+           and cb["rate_bound"].min() > 2 * du["max_deviation"])
+amb = study.ambiguous_instants(design, runs)
 print(f"fast instants where (17) fails, i.e. a lost sensor could go unnoticed: point-wise "
       f"{amb['pointwise']}, dual {amb['dual']} (ideal circle: {ideal['violating_instants']})")
 assert amb["dual"] < amb["pointwise"] < ideal["violating_instants"] * 3
@@ -302,28 +248,22 @@ assert amb["dual"] < amb["pointwise"] < ideal["violating_instants"] * 3
 # at onsets spread over the turn and right before every instant where (17) fails — in thousands
 # of trials with extreme and interior noise. Each reference is one campaign of the runner
 # `ftcbook.book.campaign` (chunks of trials on Dask workers, seeded per chunk, results combined in
-# trial order), so the counts are the same on one core or many.
+# trial order), so the counts are the same on one core or many. A miss is counted apart where
+# (17) holds at that instant and where it fails: only the first kind would contradict the
+# guarantee.
 
 # %%
-loop = read_json("data/governor/fdi_loop.json", "pipelines")
-rows = ["| reference | (17) fails at | trials | false alarms | missed (where (17) holds / fails) "
-        "| worst delay where (17) holds |", "|---|---|---|---|---|---|"]
-for name, c in loop["summary"].items():
-    rows.append(f"| {name} | {c['violating_instants']} instants | {c['trials']} | "
-                f"{c['false_alarms']} | {c['missed_where_separated']} / "
-                f"{c['missed_where_not_separated']} | {c['max_delay_separated']} |")
-display(Markdown("\n".join(rows)))
+show_table(study.fdi_loop_rows(loop))
 summ = loop["summary"]
-assert all(c["false_alarms"] == 0 and c["missed_where_separated"] == 0 for c in summ.values())
-assert all(c["max_delay_separated"] <= ex.TAU - 1 for c in summ.values())
-assert summ["dual"]["missed_detections"] < summ["pointwise"]["missed_detections"] \
-    < summ["ideal"]["missed_detections"]
 miss = {k: summ[k]["missed_detections"] for k in ("dual", "pointwise", "ideal")}
-claim("the governed reference makes FDI exact", "Sec. 3", "at every fast sample",
-      f"exact wherever (17) holds (0 false alarms, 0 misses, delay ≤ τ−1); misses only at the "
-      f"{summ['dual']['violating_instants']} curvature instants of the dual plan "
-      f"({miss['dual']}) vs point-wise {miss['pointwise']}, ideal {miss['ideal']}",
-      "holds up to curvature")
+claims.add("the governed reference makes FDI exact", "Sec. 3", "at every fast sample",
+           f"exact wherever (17) holds (0 false alarms, 0 misses, delay ≤ τ−1); misses only at the "
+           f"{summ['dual']['violating_instants']} curvature instants of the dual plan "
+           f"({miss['dual']}) vs point-wise {miss['pointwise']}, ideal {miss['ideal']}",
+           "holds up to curvature",
+           evidence=all(c["false_alarms"] == 0 and c["missed_where_separated"] == 0
+                        and c["max_delay_separated"] <= ex.TAU - 1 for c in summ.values())
+           and miss["dual"] < miss["pointwise"] < miss["ideal"])
 
 # %% [markdown]
 # Every miss is an *ambiguous* residual: one that lies in both the healthy and the faulty set,
@@ -336,31 +276,23 @@ claim("the governed reference makes FDI exact", "Sec. 3", "at every fast sample"
 # SCIP solves the exact nonconvex step (quadratic cost, segment exclusion written exactly in its
 # polar form) to global optimality; we compare with the MILP (conservative: one shared facet per
 # segment), the dual NLP (local, started from the targets) and the MILP-seeded dual on the
-# costliest steps of the turn.
+# costliest steps of the turn. Each ratio is the method's true cost (22a) over SCIP's, so a
+# ratio below one (beyond SCIP's gap) would mean SCIP was not globally optimal.
 
 # %%
-rows = ["| step | SCIP cost | SCIP status (gap) | dual NLP / SCIP | MILP / SCIP | "
-        "MILP-seeded dual / SCIP | SCIP time | MILP-seeded dual time |",
-        "|---|---|---|---|---|---|---|---|"]
-for sp, tm in zip(base["spot"], base_t["spot"], strict=True):
-    sc = sp["scip"]
-    rows.append(f"| {sp['step']} | {sc['cost']:.5f} | {sc['status']} ({sc['gap']:.1e}) | "
-                f"{sp['nlp_over_scip']:.4f} | {sp['milp_over_scip']:.4f} | "
-                f"{sp['milp_dual_over_scip']:.4f} | {tm['scip']['solve_time']:.1f} s | "
-                f"{1e3 * tm['milp_dual_time']:.0f} ms |")
-display(Markdown("\n".join(rows)))
-gaps_nlp = [sp["nlp_over_scip"] - 1 for sp in base["spot"]]
-gaps_milp = [sp["milp_over_scip"] - 1 for sp in base["spot"]]
-gaps_seed = [sp["milp_dual_over_scip"] - 1 for sp in base["spot"]]
-assert all(g > -1e-3 for g in gaps_nlp + gaps_milp + gaps_seed)   # SCIP is best, up to its gap
-assert all(gs <= gm + 1e-9 for gs, gm in zip(gaps_seed, gaps_milp, strict=True))
-claim("dual reformulation within 1 % of the global optimum", "our target", "—",
-      f"dual alone: worst {100 * max(gaps_nlp):.1f} % above SCIP on {len(gaps_nlp)} hard steps; "
-      f"seeded by the MILP: worst {100 * max(gaps_seed):.2f} %",
-      ("met" if max(gaps_nlp) <= 0.01 else "not met by the dual alone")
-      + ("; met when MILP-seeded" if max(gaps_seed) <= 0.01 else "; not met when seeded"))
-claim("big-M shared-face MILP is conservative", "our baseline", "—",
-      f"up to {100 * max(gaps_milp):.1f} % above SCIP", "holds")
+show_table(study.spot_rows(base, base_t))
+gaps = study.spot_gaps(base)
+assert all(g > -1e-3 for g in gaps["nlp"] + gaps["seeded"])   # SCIP is best, up to its gap
+assert all(gs <= gm + 1e-9 for gs, gm in zip(gaps["seeded"], gaps["milp"], strict=True))
+worst = {k: max(v) for k, v in gaps.items()}
+claims.add("dual reformulation within 1 % of the global optimum", "our target", "—",
+           f"dual alone: worst {100 * worst['nlp']:.1f} % above SCIP on {len(gaps['nlp'])} hard "
+           f"steps; seeded by the MILP: worst {100 * worst['seeded']:.2f} %",
+           ("met" if worst["nlp"] <= 0.01 else "not met by the dual alone")
+           + ("; met when MILP-seeded" if worst["seeded"] <= 0.01 else "; not met when seeded"))
+claims.add("big-M shared-face MILP is conservative", "our baseline", "—",
+           f"up to {100 * worst['milp']:.1f} % above SCIP", "holds",
+           evidence=all(g > -1e-3 for g in gaps["milp"]))
 
 # %% [markdown]
 # The local dual NLP can land on the global optimum or well above it, depending on the step and
@@ -372,7 +304,7 @@ claim("big-M shared-face MILP is conservative", "our baseline", "—",
 # ## Claims checked
 
 # %%
-display(Markdown(claims.markdown()))
+claims.show()
 assert len(claims) >= 7
 
 # %% [markdown]

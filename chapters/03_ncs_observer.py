@@ -28,20 +28,23 @@
 # eigenvector of the error dynamics for the eigenvalue zero. We rebuild every step, find that the
 # published gain leaves an unstable observer mode, and give a design that keeps the decoupling
 # with a stable observer.
+#
+# The code of the chapter lives in `ftcbook.ncs`: the observer and its transfer functions
+# (`observer`), the decoupling design (`eigenstructure`), the isolation filters
+# (`model_matching`, `isolation`), the paper's example (`example`), the studies the chapter runs
+# (`study`, `lemma2_gaps`, `detection`) and its figures (`figures`). One random generator, seeded
+# once, feeds every random disturbance below in the order the sections draw them.
 
 # %%
-import itertools
-
-import control as ct
-import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Markdown, display
-from scipy.linalg import expm, logm
-from scipy.signal import place_poles
+from scipy.linalg import expm
 
 from ftcbook.book.claims import ClaimsTable
 from ftcbook.book.manifest import read_json
+from ftcbook.book.tables import show_table
+from ftcbook.ncs import detection, figures, isolation, lemma2_gaps, study
 from ftcbook.ncs import eigenstructure as es
+from ftcbook.ncs import example as ex
 from ftcbook.ncs import model_matching as mm
 from ftcbook.ncs import observer as no
 
@@ -60,15 +63,12 @@ rng = np.random.default_rng(5)
 # $T = 1$ s. Its matrix logarithm tells us which $A$ it came from:
 
 # %%
-Phi_printed = np.array([[4.1945, 3.1945], [3.1945, 4.1945]])
-A = np.real(logm(Phi_printed))
-A_round = np.round(A, 3)
+A_round = ex.continuous_matrix(ex.PHI_PRINTED)
+phi_gap = np.max(np.abs(expm(A_round) - ex.PHI_PRINTED))
 print("log(Phi_printed) =", A_round.tolist(), "  eig(Phi) =", np.linalg.eigvals(expm(A_round)))
-assert np.allclose(A_round, np.ones((2, 2)))
-assert np.max(np.abs(expm(np.ones((2, 2))) - Phi_printed)) < 5e-5
 claim("Φ = e^{AT}", "Sec. 5", "[[4.1945, 3.1945], [3.1945, 4.1945]]",
-      f"e^A for A = [[1, 1], [1, 1]], agrees to {np.max(np.abs(expm(A_round) - Phi_printed)):.0e}",
-      "holds")
+      f"e^A for A = [[1, 1], [1, 1]], agrees to {phi_gap:.0e}", "holds",
+      evidence=np.allclose(A_round, np.ones((2, 2))) and phi_gap < 5e-5)
 
 # %% [markdown]
 # So $A = \left[\begin{smallmatrix}1 & 1\\ 1 & 1\end{smallmatrix}\right]$, with eigenvalues 0 and
@@ -78,25 +78,24 @@ claim("Φ = e^{AT}", "Sec. 5", "[[4.1945, 3.1945], [3.1945, 4.1945]]",
 # $\int_0^1 e^{As}ds = I + \tfrac{e^2-3}{4}A$ has the entries $2.0973$ and $1.0973$, and its
 # eigenvalues are $1$ and $(e^2-1)/2 = 3.1945$. They do come out exactly if the exponential in
 # (3) is taken entry by entry (every entry of $e^{\circ A(T-s)}$ is $e^{1-s}$, integrating to
-# $e - 1$) — the element-wise `exp` of a matrix, a classic slip in MATLAB code:
+# $e - 1$) — the element-wise `exp` of a matrix, a classic slip in MATLAB code. We compute both
+# integrals, and the entry $2(e-1)$ that the slip gives an input entering both states,
+# $B = [1, 1]^T$:
 
 # %%
-M_zoh = no.sample_plant(A_round, np.eye(2), [[1.0], [1.0]], [[1.0], [1.0]], np.eye(2),
-                        np.zeros((2, 1)), 1.0).Gamma
-s = np.linspace(0.0, 1.0, 20001)
-M_elementwise = np.trapezoid(np.exp(np.multiply.outer(1.0 - s, A_round)), s, axis=0)
-print("ZOH  int e^{As} ds          =", np.round(M_zoh, 4).tolist())
-print("entry-wise int exp(A(T-s)) =", np.round(M_elementwise, 4).tolist())
-assert not np.any(np.isclose(M_zoh, np.e - 1, atol=1e-3))
-assert np.allclose(M_elementwise, np.e - 1, atol=1e-6)
-assert np.isclose((M_elementwise @ np.array([[1.0, 0.0], [1.0, 0.0]]))[0, 0], 3.4366, atol=1e-4)
+hold = ex.hold_integrals(A_round, T=1.0)
+print("ZOH  int e^{As} ds          =", np.round(hold["zoh"], 4).tolist())
+print("entry-wise int exp(A(T-s)) =", np.round(hold["entrywise"], 4).tolist())
 claim("sampled input/disturbance/fault matrices (entries 1.7183, 3.4366)", "Sec. 5, eq. (3)",
       "1.7183, 3.4366", "not a ZOH of A (that gives 2.0973, 1.0973, 3.1945); reproduced exactly by "
-      "an entry-wise exponential", "fails (sampling slip)")
+      "an entry-wise exponential", "fails (sampling slip)",
+      evidence=not np.any(np.isclose(hold["zoh"], np.e - 1, atol=1e-3))
+      and np.allclose(hold["entrywise"], np.e - 1, atol=1e-6)
+      and np.isclose((hold["entrywise"] @ [1.0, 1.0])[0], 3.4366, atol=1e-4))
 
 # %% [markdown]
 # We therefore sample correctly, with `scipy.signal.cont2discrete`, and choose the legible parts
-# of (1) so that the paper's design steps still apply:
+# of (1) so that the paper's design steps still apply (`example.example_plant`):
 #
 # * $B = [1, 0]^T$ (the control only matters for the closed loop, not for the residual);
 # * $B_d = [1, 1]^T$: with the exact hold this is the one direction (up to scale) for which the
@@ -108,14 +107,13 @@ claim("sampled input/disturbance/fault matrices (entries 1.7183, 3.4366)", "Sec.
 # The delay is 0.1 s at $T = 1$ s, one whole period: $\tau_k = 1$.
 
 # %%
-plant = no.sample_plant(A_round, [[1.0], [0.0]], [[1.0], [1.0]], [[0.0, 1.0], [0.0, 0.0]],
-                        np.eye(2), [[0.0, 0.0], [1.0, 0.0]], 1.0)
+plant = ex.example_plant(A_round)
 tau = no.delay_steps(0.1, plant.T)
 Phi, C, Gd = plant.Phi, plant.C, plant.Gamma_d
 print("Gamma =", np.round(plant.Gamma.ravel(), 4), " Gamma_d =", np.round(Gd.ravel(), 4),
       " Gamma_f =", np.round(plant.Gamma_f, 4).tolist(), " tau =", tau)
-assert tau == 1
-claim("τ_k = 1 for a 0.1 s delay at T = 1 s", "Sec. 5", "1", f"ceil(0.1/1) = {tau}", "holds")
+claim("τ_k = 1 for a 0.1 s delay at T = 1 s", "Sec. 5", "1", f"ceil(0.1/1) = {tau}", "holds",
+      evidence=tau == 1)
 
 # %% [markdown]
 # ## 2. The delay-compensated observer (6) and its error (7)
@@ -151,7 +149,7 @@ for bad, args in (("singular Phi", (np.diag([1.0, 0.0]), np.eye(2), Gd, 1)),
 # $G_{rd}(z)d + G_{rf}(z)f$ with
 # $G_{rd}(z) = QC(zI-L)^{-1}\big(\Gamma_d + FC\sum_i\Phi^{i-\tau-1}\Gamma_d z^{-i}\big)$ (11) and
 # $G_{rf}$ (12). The library realises both from the state-space pieces, stacking the error with
-# the last $\tau$ inputs (`ncs_observer.error_system`), and we check the realisation against a
+# the last $\tau$ inputs (`observer.error_system`), and we check the realisation against a
 # direct evaluation of (11).
 #
 # ## 3. Decoupling by eigenstructure assignment (Lemma 2)
@@ -163,17 +161,17 @@ for bad, args in (("singular Phi", (np.diag([1.0, 0.0]), np.eye(2), Gd, 1)),
 # condition then reads $H\sum_{i=1}^{\tau}\Phi^i\Gamma_d = 0$, a condition on $Q$ alone. So Step 1
 # of the paper's algorithm becomes a null-space computation (`eigenstructure.admissible_q`), and
 # Step 2 places the remaining eigenvalues of $L$ on a reduced pair with
-# `scipy.signal.place_poles`. For the example:
+# `scipy.signal.place_poles`. For the example, the admissible set should contain the paper's
+# $Q = [1, -1]$ and nothing else (up to scale):
 
 # %%
 Q_basis = es.admissible_q(Phi, C, Gd, tau)
-Q = np.array([[1.0, -1.0]])
+Q = ex.Q_PAPER
 print("admissible Q (orthonormal H):", np.round(Q_basis, 4).tolist())
-assert Q_basis.shape == (1, 2) and abs(abs(Q_basis @ Q.T)[0, 0] / np.sqrt(2) - 1) < 1e-12
-assert np.linalg.norm(Q @ C @ Gd) < 1e-12
 claim("Q = [1, −1] gives Q C Γ_d = 0", "Sec. 5, Step 1", "0",
       f"{np.linalg.norm(Q @ C @ Gd):.0e}; the admissible set is exactly the line through [1, −1]",
-      "holds")
+      "holds", evidence=Q_basis.shape == (1, 2) and np.linalg.norm(Q @ C @ Gd) < 1e-12
+      and abs(abs(Q_basis @ Q.T)[0, 0] / np.sqrt(2) - 1) < 1e-12)
 
 # %% [markdown]
 # ### The published gain
@@ -183,19 +181,17 @@ claim("Q = [1, −1] gives Q C Γ_d = 0", "Sec. 5, Step 1", "0",
 # \right]$:
 
 # %%
-F_paper = np.array([[20.41, 19.41], [19.41, 20.41]])
-L_paper = no.observer_matrix(Phi, C, F_paper, tau)
+L_paper = no.observer_matrix(Phi, C, ex.F_PAPER, tau)
 eig_paper = np.sort(np.linalg.eigvals(L_paper).real)
-res_paper = es.lemma2_residuals(Phi, C, Gd, tau, F_paper, Q)
+res_paper = es.lemma2_residuals(Phi, C, Gd, tau, ex.F_PAPER, Q)
 print("L = Phi - F C Phi^-1 =", np.round(L_paper, 5).tolist(), "  eigenvalues:", eig_paper)
 print("Lemma 2 quantities:", {k: f"{v:.1e}" for k, v in res_paper.items()})
-assert np.max(np.abs(L_paper - 1.0)) < 1e-4
-assert res_paper["H L"] < 1e-10 and res_paper["H Gamma_d"] < 1e-12
-assert abs(eig_paper[1] - 2.0) < 1e-4 and abs(eig_paper[0]) < 1e-10
 claim("L = Φ − F C Φ^{−1}", "Sec. 5, Step 2", "[[1, 1], [1, 1]]",
-      f"{np.round(L_paper, 4).tolist()}", "holds")
+      f"{np.round(L_paper, 4).tolist()}", "holds", evidence=np.max(np.abs(L_paper - 1.0)) < 1e-4
+      and res_paper["H L"] < 1e-10 and res_paper["H Gamma_d"] < 1e-12)
 claim("the observer designed in Step 2 is a valid (stable) observer", "Sec. 5", "implied",
-      f"eig(L) = {{{eig_paper[0]:.0e}, {eig_paper[1]:.4f}}}: an unstable mode at 2", "fails")
+      f"eig(L) = {{{eig_paper[0]:.0e}, {eig_paper[1]:.4f}}}: an unstable mode at 2", "fails",
+      evidence=abs(eig_paper[1] - 2.0) < 1e-4 and abs(eig_paper[0]) < 1e-10)
 
 # %% [markdown]
 # The arithmetic is right and so is the decoupling: $[1, -1]$ is a left eigenvector of $L$ for 0.
@@ -206,29 +202,26 @@ claim("the observer designed in Step 2 is a valid (stable) observer", "Sec. 5", 
 #
 # ### A design with all free eigenvalues inside the unit circle
 #
-# Keeping $H = QC$ as the left eigenvector for 0 and placing the free eigenvalue at 0.3:
+# Keeping $H = QC$ as the left eigenvector for 0 and placing the free eigenvalue at 0.3. For
+# comparison, python-control's `place` is asked for the same spectrum $\{0, 0.3\}$ on the dual
+# pair, with no say over the eigenvectors:
 
 # %%
 design = es.decoupled_observer(Phi, C, Gd, tau, [0.3], Q=Q)
 F_new, L_new = design.F, design.L
 eig_new = np.sort(np.linalg.eigvals(L_new).real)
-left = np.linalg.eig(L_new.T)
-h0 = left.eigenvectors[:, np.argmin(np.abs(left.eigenvalues))].real
+h0 = study.left_eigenvector(L_new, 0.0)
 print("F =", np.round(F_new, 4).tolist(), "\nL =", np.round(L_new, 4).tolist(),
-      "\neig(L) by numpy:", eig_new, "  left eigenvector for 0:", np.round(h0 / h0[0], 6))
-# a plain pole placement (python-control) reaches the same spectrum but not the eigenvector
-F_ct = ct.place(Phi.T, (C @ np.linalg.inv(Phi)).T, [0.0, 0.3]).T
-L_ct = no.observer_matrix(Phi, C, F_ct, tau)
-print("ct.place: eig(L) =", np.round(np.sort(np.linalg.eigvals(L_ct).real), 6),
-      f" |H L| = {np.linalg.norm(Q @ C @ L_ct):.3f}")
-assert np.allclose(eig_new, [0.0, 0.3], atol=1e-10)
-assert np.allclose(h0 / h0[0], [1.0, -1.0], atol=1e-10)
-assert np.linalg.norm(Q @ C @ L_new) < 1e-10
-assert np.allclose(np.sort(np.linalg.eigvals(L_ct).real), [0.0, 0.3], atol=1e-8)
-assert np.linalg.norm(Q @ C @ L_ct) > 1e-3
+      "\neig(L) by numpy:", eig_new, "  left eigenvector for 0:", np.round(h0, 6))
+L_ct = no.observer_matrix(Phi, C, study.plain_pole_placement(Phi, C, tau, [0.0, 0.3]), tau)
+eig_ct = np.sort(np.linalg.eigvals(L_ct).real)
+print("ct.place: eig(L) =", np.round(eig_ct, 6), f" |H L| = {np.linalg.norm(Q @ C @ L_ct):.3f}")
+assert np.allclose(eig_ct, [0.0, 0.3], atol=1e-8) and np.linalg.norm(Q @ C @ L_ct) > 1e-3
 claim("a decoupling F exists with a stable observer", "ours", "—",
       f"F = {np.round(F_new, 3).tolist()}, eig(L) = {{0, 0.3}}, |HL| = "
-      f"{np.linalg.norm(Q @ C @ L_new):.0e}", "corrected design")
+      f"{np.linalg.norm(Q @ C @ L_new):.0e}", "corrected design",
+      evidence=np.allclose(eig_new, [0.0, 0.3], atol=1e-10)
+      and np.allclose(h0, [1.0, -1.0], atol=1e-10) and np.linalg.norm(Q @ C @ L_new) < 1e-10)
 
 # %% [markdown]
 # Eigenvalues alone are not enough: python-control's `place` puts the spectrum at $\{0, 0.3\}$ too
@@ -244,64 +237,53 @@ claim("a decoupling F exists with a stable observer", "ours", "—",
 # sufficient.* With $L\Gamma_d = 0$ the disturbance still re-enters through
 # $FC\Phi^{i-\tau-1}\Gamma_d$, a vector $L$ need not send into $\ker H$. (In the example case 2
 # happens to work, because $\Gamma_d$ is an eigenvector of $\Phi$.) Two random 3-state systems
-# ($C = I$) show both:
+# ($C = I$, `lemma2_gaps.lemma2_counterexamples`) show both: (a) with $\tau = 2$, a $Q$ that meets
+# only the summed condition and a gain with $HL = 0$; (b) with $\tau = 1$, case 2 with
+# $Q\Gamma_d = Q\Phi\Gamma_d = 0$ (so that $HFC\Phi^{-1}\Gamma_d = 0$ as well). The table lists
+# the norms of Lemma 2's quantities and, last, the largest of the first ten Markov parameters of
+# $G_{rd}$ — zero exactly when the residual is decoupled.
 
 # %%
-rs = np.random.default_rng(7)
-Phi3, Gd3 = expm(0.6 * rs.normal(size=(3, 3))), rs.normal(size=(3, 1))
-p3 = no.make_plant(Phi3, np.zeros((3, 1)), Gd3, rs.normal(size=(3, 2)), np.eye(3),
-                   np.zeros((3, 2)), 0.5)
-# (a) tau = 2, Q meeting the printed (summed) condition only
-Qs = np.linalg.svd(np.hstack([Gd3, Phi3 @ Gd3 + Phi3 @ Phi3 @ Gd3]).T)[2][-1:]
-a2 = es.assign_left_eigenvectors(Phi3, es.effective_output(Phi3, np.eye(3), 2), Qs, [0.2, 0.1])
-r2 = es.lemma2_residuals(Phi3, np.eye(3), Gd3, 2, a2.F, Qs)
-mk2 = np.abs(no.markov_parameters(no.g_rd(p3, a2.F, Qs, 2), 10)).max()
-# (b) tau = 1, case 2: Q Gamma_d = 0 and Q Phi Gamma_d = 0 (which makes H F C Phi^-1 Gamma_d = 0)
-Qr = np.linalg.svd(np.hstack([Gd3, Phi3 @ Gd3]).T)[2][-1:]
-dr = es.decoupled_observer(Phi3, np.eye(3), Gd3, 1, [0.2, -0.3], Q=Qr, mode="right")
-rr = es.lemma2_residuals(Phi3, np.eye(3), Gd3, 1, dr.F, Qr)
-mkr = np.abs(no.markov_parameters(no.g_rd(p3, dr.F, Qr, 1), 10)).max()
-print(f"(a) tau=2: printed sum {r2['H F C sum Phi^(i-tau-1) Gamma_d (sum, as printed)']:.1e}, "
-      f"|H L| {r2['H L']:.1e}, largest term {r2['H F C Phi^(i-tau-1) Gamma_d']:.3f}, "
-      f"max |Markov(G_rd)| {mk2:.3f}")
-print(f"(b) case 2: |H Gd| {rr['H Gamma_d']:.0e}, |H F C Phi^-1 Gd| "
-      f"{rr['H F C Phi^(i-tau-1) Gamma_d']:.0e}, |L Gd| {rr['L Gamma_d']:.0e}, "
-      f"max |Markov(G_rd)| {mkr:.3f}")
-assert r2["H F C sum Phi^(i-tau-1) Gamma_d (sum, as printed)"] < 1e-8 and r2["H L"] < 1e-8
-assert mk2 > 1e-3 and max(rr["H Gamma_d"], rr["L Gamma_d"]) < 1e-8 and mkr > 1e-3
+gaps = lemma2_gaps.lemma2_counterexamples(seed=7)
+r2, rr = gaps["summed"], gaps["case2"]
+mk2, mkr = r2["max |Markov(G_rd)|"], rr["max |Markov(G_rd)|"]
+show_table({"(a) τ = 2, summed condition only": r2, "(b) τ = 1, case 2": rr},
+           index="counterexample", fmt=".1e")
 claim("Lemma 2 gives G_rd = 0", "Lemma 2", "sufficient (cases 1 and 2)",
       f"case 1 holds for τ = 1; τ = 2 needs each term to vanish (G_rd up to {mk2:.2f} "
-      f"otherwise); case 2 leaves G_rd up to {mkr:.2f}", "holds only in part")
+      f"otherwise); case 2 leaves G_rd up to {mkr:.2f}", "holds only in part",
+      evidence=r2[lemma2_gaps.SUM_KEY] < 1e-8 and r2["H L"] < 1e-8 and mk2 > 1e-3
+      and max(rr["H Gamma_d"], rr["L Gamma_d"]) < 1e-8 and mkr > 1e-3)
 
 # %% [markdown]
+# In (a) the printed sum and $HL$ vanish, yet a single delayed term does not and $G_{rd}$ is far
+# from zero; in (b) $H\Gamma_d$, the delayed term and $L\Gamma_d$ all vanish and $G_{rd}$ still
+# does not.
+#
 # ## 4. Transfer functions: $G_{rd} = 0$, $G_{rf} \neq 0$
+#
+# For both gains, the published and the corrected one, we measure $G_{rd}$ twice — from the
+# state-space realisation of (7) and by evaluating (11) directly on the unit circle — then
+# $G_{rf}$, and $G_{rd}$ once more for the residual $r_w$ formed from what has arrived:
 
 # %%
-grid = np.exp(1j * np.linspace(0.0, np.pi, 2001))
-rows = []
-for name, F in (("paper", F_paper), ("corrected", F_new)):
-    w_, s_rd = no.frequency_gain(no.g_rd(plant, F, Q, tau))
-    direct = np.max(np.abs(no.eq11_response(plant, F, Q, tau, grid)))
-    Grf = no.g_rf(plant, F, Q, tau)
-    _, s_rf = no.frequency_gain(Grf)
-    mk = no.markov_parameters(mm.minimal(Grf), 4)[:, 0, :]
-    s_rd_w = no.frequency_gain(no.g_rd(plant, F, Q, tau, residual="delayed"))[1].max()
-    rows.append((name, s_rd.max(), direct, s_rf.max(), mk, s_rd_w))
-    assert s_rd.max() < 1e-12 and direct < 1e-12 and s_rf.max() > 1.0 and s_rd_w < 1e-12
-print("| design | max σ(G_rd) (state space) | max abs (11) direct | max σ(G_rf) | "
-      "max σ(G_rd), r_w |")
-for name, a, b, c, _, dw in rows:
-    print(f"| {name} | {a:.1e} | {b:.1e} | {c:.4f} | {dw:.1e} |")
-mk = rows[1][4]
+rows = study.transfer_rows(plant, {"paper": ex.F_PAPER, "corrected": F_new}, Q, tau)
+show_table(rows, fmt={"max σ(G_rd), state space": ".1e", "max |(11)|, direct": ".1e",
+                      "max σ(G_rf)": ".4f", "max σ(G_rd), r_w": ".1e"})
+mk = study.grf_markov(plant, F_new, Q, tau)
 print("Markov parameters of G_rf (corrected): ", np.round(mk, 6).tolist())
-assert np.allclose(rows[0][4], rows[1][4], atol=1e-4)
+assert np.allclose(study.grf_markov(plant, ex.F_PAPER, Q, tau), mk, atol=1e-4)
 hgf = float((Q @ C @ plant.Gamma_f[:, 1])[0])
-assert np.allclose(mk, [[-1, 0], [0, hgf], [1, 1], [0, 0]], atol=1e-9)
 claim("G_rd(z) = 0", "eq. (11), Lemma 2", "0",
-      f"max over 2001 frequencies {max(r[1] for r in rows):.0e} (both designs)", "holds")
+      f"max over 2001 frequencies {max(r['max σ(G_rd), state space'] for r in rows):.0e} "
+      "(both designs)", "holds",
+      evidence=all(max(r["max σ(G_rd), state space"], r["max |(11)|, direct"],
+                       r["max σ(G_rd), r_w"]) < 1e-12 for r in rows))
 claim("G_rf(z) ≠ 0", "eq. (12), Step 3", "≠ 0",
       f"G_rf = [−1, 0] + [0, {mk[1, 1]:.4f}] z^-1 + [1, 1] z^-2 (same for both designs), "
-      f"‖G_rf‖∞ = {rows[1][3]:.3f}", "holds")
+      f"‖G_rf‖∞ = {rows[1]['max σ(G_rf)']:.3f}", "holds",
+      evidence=all(r["max σ(G_rf)"] > 1.0 for r in rows)
+      and np.allclose(mk, [[-1, 0], [0, hgf], [1, 1], [0, 0]], atol=1e-9))
 
 # %% [markdown]
 # Because $HL = 0$, $H(zI-L)^{-1} = z^{-1}H$ and the residual is a finite impulse response in the
@@ -319,29 +301,18 @@ claim("G_rf(z) ≠ 0", "eq. (12), Step 3", "≠ 0",
 # ## 5. What the unstable mode does
 #
 # With a stabilising state feedback $u = -K_c\hat x$ (eigenvalues of $\Phi - \Gamma K_c$ at 0.5,
-# 0.6; the plant itself is unstable), a random disturbance $d \in [-1, 1]$ and no fault:
+# 0.6; the plant itself is unstable), a random disturbance $d \in [-1, 1]$ and no fault, over 25
+# samples:
 
 # %%
-K_steps = 25
-Kc = place_poles(Phi, plant.Gamma, [0.5, 0.6]).gain_matrix
-d_seq = rng.uniform(-1.0, 1.0, (K_steps, 1))
-zeros_u, zeros_f = np.zeros((K_steps, 1)), np.zeros((K_steps, 2))
-runs = {name: no.simulate(plant, F, Q, tau, zeros_u, d_seq, zeros_f, feedback=Kc)
-        for name, F in (("paper F", F_paper), ("corrected F", F_new))}
-fig, ax = plt.subplots(1, 2, figsize=(10, 3.4))
-for name, sim in runs.items():
-    ax[0].semilogy(np.arange(K_steps), np.linalg.norm(sim.e, axis=1) + 1e-16, "o-", ms=3,
-                   label=name)
-    ax[1].plot(np.arange(K_steps), sim.r[:, 0], "o-", ms=3, label=name)
-ax[0].set(xlabel="k (s)", ylabel="‖x − x̂‖", title="estimation error")
-ax[1].set(xlabel="k (s)", ylabel="r(k)", title="residual (9), fault-free")
-for a in ax:
-    a.legend()
-fig.tight_layout()
+Kc = ex.stabilising_feedback(plant, [0.5, 0.6])
+runs = study.unstable_mode(plant, {"paper F": ex.F_PAPER, "corrected F": F_new}, Q, tau, Kc,
+                           rng.uniform(-1.0, 1.0, (25, 1)))
+fig = figures.estimation_error_figure(runs)
 e_paper = np.linalg.norm(runs["paper F"].e, axis=1)
-growth = (e_paper[-1] / e_paper[-6]) ** (1 / 5)
-max_r = max(np.abs(sim.r).max() / max(1.0, np.abs(sim.y).max()) for sim in runs.values())
 e_new = np.linalg.norm(runs["corrected F"].e, axis=1)
+growth = study.growth_per_step(runs["paper F"].e, window=5)
+max_r = max(np.abs(sim.r).max() / max(1.0, np.abs(sim.y).max()) for sim in runs.values())
 print(f"paper F: |e| grows by {growth:.3f} per step, |e(24)| = {e_paper[-1]:.2e}; corrected: "
       f"max |e| = {e_new.max():.1f} (bounded, driven by d); max |r|/max|y| = {max_r:.1e}")
 assert abs(growth - 2.0) < 0.05 and e_new.max() < 100 and e_paper[-1] > 1e6
@@ -362,38 +333,29 @@ assert max_r < 1e-9
 # For the residual (9), $H = QC$ does not depend on $\tau$, so designing every $F_\tau$ with the
 # same left eigenvector keeps $He(k+1) = 0\cdot e(k) + (\text{terms that vanish})$ at every step,
 # whatever the switching. Each $L_\tau$ has rank one with the common range $[1, 1]^T$, so their
-# products contract by the free eigenvalue and the switched error is stable. The simulation
-# below carries noise and both faults, and is compared with a direct iteration of (7):
+# products contract by the free eigenvalue and the switched error is stable.
+#
+# `study.switched_delay` runs 40 samples with the random delay, a random disturbance, output noise
+# of standard deviation 0.01 and an actuator fault from sample 20, and compares the simulated
+# error with a direct iteration of (7). It also takes the largest spectral radius over all
+# products of six $L_\tau$ (to the power $1/6$), and the residual of the same run without fault
+# and noise. A delay beyond the designed range must be refused:
 
 # %%
-gains = {t: es.decoupled_observer(Phi, C, Gd, t, [0.3], Q=Q).F for t in (0, 1, 2)}
-K_tv = 40
-tau_seq = rng.integers(0, 3, K_tv)
-d_tv = rng.uniform(-1, 1, (K_tv, 1))
-f_tv = np.zeros((K_tv, 2))
-f_tv[20:, 1] = 1.0
-v_tv = 0.01 * rng.standard_normal((K_tv, 2))
-x0 = np.array([0.5, -0.2])
-sim_tv = no.simulate(plant, gains, Q, tau_seq, np.zeros((K_tv, 1)), d_tv, f_tv, x0=x0,
-                     noise=v_tv, feedback=Kc)
-e_direct = no.propagate_error(plant, gains, tau_seq, d_tv, f_tv, x0, noise=v_tv)
-mismatch = np.max(np.abs(sim_tv.e - e_direct)) / np.max(np.abs(sim_tv.e))
-Ls = [no.observer_matrix(Phi, C, gains[t], t) for t in (0, 1, 2)]
-jsr6 = max(max(abs(np.linalg.eigvals(np.linalg.multi_dot(p)))) ** (1 / 6)
-           for p in itertools.product(Ls, repeat=6))
-sim_clean = no.simulate(plant, gains, Q, tau_seq, np.zeros((K_tv, 1)), d_tv, np.zeros((K_tv, 2)),
-                        x0=x0, feedback=Kc)
-print(f"simulate vs eq. (7): relative mismatch {mismatch:.1e}; max over products of six L_tau of "
-      f"rho^(1/6) = {jsr6:.3f}; fault-free, noise-free residual after k = 0: "
-      f"{np.abs(sim_clean.r[1:]).max():.1e}")
-assert mismatch < 1e-10 and jsr6 < 0.31 and np.abs(sim_clean.r[1:]).max() < 1e-9
+tv = study.switched_delay(plant, Q, Kc, rng, steps=40, delays=(0, 1, 2))
+print(f"simulate vs eq. (7): relative mismatch {tv['mismatch']:.1e}; max over products of six "
+      f"L_tau of rho^(1/6) = {tv['rho6']:.3f}; fault-free, noise-free residual after k = 0: "
+      f"{tv['max |r| fault-free']:.1e}")
 try:
-    no.simulate(plant, gains, Q, np.full(K_tv, 3), np.zeros((K_tv, 1)), d_tv, f_tv)
+    no.simulate(plant, tv["gains"], Q, np.full(40, 3), np.zeros((40, 1)), tv["d"], tv["f"])
 except ValueError as err:
     print("tau_k = 3:", err)
+else:
+    raise AssertionError("a delay beyond the designed gains was accepted")
 claim("decoupling under a time-varying bounded delay", "beyond the paper (assumes τ constant)",
-      "—", f"τ_k ∈ {{0,1,2}} random: r = 0 to {np.abs(sim_clean.r[1:]).max():.0e}, switched error "
-      f"contracts (ρ^(1/6) ≤ {jsr6:.2f})", "holds for this design")
+      "—", f"τ_k ∈ {{0,1,2}} random: r = 0 to {tv['max |r| fault-free']:.0e}, switched error "
+      f"contracts (ρ^(1/6) ≤ {tv['rho6']:.2f})", "holds for this design",
+      evidence=tv["mismatch"] < 1e-10 and tv["rho6"] < 0.31 and tv["max |r| fault-free"] < 1e-9)
 
 # %% [markdown]
 # ## 6. Figures 2 and 3 of the paper
@@ -402,44 +364,22 @@ claim("decoupling under a time-varying bounded delay", "beyond the paper (assume
 # actuator fault of amplitude 10 from 4 s and 7 s. The paper's axis labels for Fig. 3 are not
 # legible; we plot the residual (9) of the corrected design (the published gain gives the same
 # residual, Sec. 4) and, since one residual cannot tell the faults apart (Sec. 7), the two
-# components it is made of — the response to each fault alone.
+# components it is made of — the response to each fault alone, without disturbance. The residual
+# is linear in the inputs, so with the disturbance decoupled the two parts must add up to it.
 
 # %%
-K_fig = 11
-t_fig = np.arange(K_fig) * plant.T
-d_fig = rng.uniform(-1.0, 1.0, (K_fig, 1))
-u0 = np.zeros((K_fig, 1))
-fig2 = no.simulate(plant, F_new, Q, tau, u0, d_fig, np.zeros((K_fig, 2)), feedback=Kc)
-f_fig = np.zeros((K_fig, 2))
-f_fig[t_fig >= 4, 0] = 10.0
-f_fig[t_fig >= 7, 1] = 10.0
-fig3 = no.simulate(plant, F_new, Q, tau, u0, d_fig, f_fig, feedback=Kc)
-parts = []
-for j in range(2):
-    fj = np.zeros_like(f_fig)
-    fj[:, j] = f_fig[:, j]
-    parts.append(no.simulate(plant, F_new, Q, tau, u0, np.zeros_like(d_fig), fj,
-                             feedback=Kc).r[:, 0])
-fig, ax = plt.subplots(1, 2, figsize=(10, 3.4))
-ax[0].step(t_fig, d_fig[:, 0], where="post", label="1: d(k)")
-ax[0].step(t_fig, fig2.r[:, 0], where="post", label="2: r(k)")
-ax[0].set(xlabel="t (s)", ylabel="residual", title="Fig. 2 of the paper, reproduced")
-ax[1].step(t_fig, fig3.r[:, 0], where="post", color="k", label="r(k), both faults")
-ax[1].step(t_fig, parts[0], where="post", ls="--", label="1: sensor-fault part")
-ax[1].step(t_fig, parts[1], where="post", ls=":", label="2: actuator-fault part")
-ax[1].set(xlabel="t (s)", title="Fig. 3 of the paper, reproduced (amplitude 10)")
-for a in ax:
-    a.legend(fontsize=8)
-fig.tight_layout()
-assert np.abs(fig2.r).max() < 1e-9
-assert np.allclose(fig3.r[:, 0], parts[0] + parts[1], atol=1e-8)
-assert np.isclose(parts[0][4], -10) and np.isclose(parts[0][6], 0, atol=1e-8)
-assert np.isclose(parts[1][-1], 10 * (1 + mk[1, 1]))
+resp = study.fault_responses(plant, F_new, Q, tau, Kc, rng.uniform(-1.0, 1.0, (11, 1)),
+                             onsets=(4.0, 7.0), amplitude=10.0)
+fig = figures.paper_figures_2_3(resp)
+assert np.allclose(resp.r_faults, resp.parts.sum(axis=0), atol=1e-8)
 claim("fault-free residual is zero under a random disturbance", "Fig. 2", "≈ 0",
-      f"max |r| = {np.abs(fig2.r).max():.0e}", "holds")
+      f"max |r| = {np.abs(resp.r_fault_free).max():.0e}", "holds",
+      evidence=np.abs(resp.r_fault_free).max() < 1e-9)
 claim("sensor and actuator faults (amplitude 10, 4 s, 7 s) show in the residual", "Fig. 3",
       "yes", f"sensor: a pulse of −10 lasting 2 s; actuator: settles at "
-      f"{parts[1][-1]:.2f}", "holds")
+      f"{resp.parts[1][-1]:.2f}", "holds",
+      evidence=np.isclose(resp.parts[0][4], -10) and np.isclose(resp.parts[0][6], 0, atol=1e-8)
+      and np.isclose(resp.parts[1][-1], 10 * (1 + mk[1, 1])))
 
 # %% [markdown]
 # The sensor fault appears as a two-sample pulse and then vanishes from the residual, the
@@ -463,30 +403,26 @@ except ValueError as err:
 # The paper then minimises (14), $J = \|\Lambda - P(z)G_{rf}(z)\|_\infty$ with $\Lambda = I$,
 # and reports a $P$ (illegible in the scan). We solve (14) for FIR filters
 # $P(z) = \sum_{j=0}^{N}P_jz^{-j}$ as an SDP (discrete bounded-real lemma, cvxpy with Clarabel)
-# and check each optimum with a dense frequency sweep of the achieved error:
+# and check each optimum with a dense frequency sweep of the achieved error
+# (`isolation.fir_matching_rows`). Two more checks follow: $J$ for a random FIR filter of order
+# 2, and the SDP's $\|G_{rf}\|_\infty$ against a sweep.
 
 # %%
-mm_rows = []
-for N in (0, 1, 2, 4):
-    res = mm.fir_model_matching(G_rf, np.eye(2), N)
-    _, sweep = no.frequency_gain(res.error_system, 4000)
-    mm_rows.append((N, res.gamma, sweep.max(), np.abs(res.taps).max()))
-    assert abs(res.gamma - sweep.max()) < 1e-5 * max(1, sweep.max())
-display(Markdown("| FIR order N | γ from the SDP | sweep max σ | max |P_j| |\n|---|---|---|---|\n"
-                 + "\n".join(f"| {N} | {g:.6f} | {s_:.6f} | {p:.1e} |"
-                             for N, g, s_, p in mm_rows)))
-# any P: at each frequency G_rf has a null vector v, and (I - P G_rf) v = v, so J >= 1
-P_try = mm.fir_filter(rng.normal(size=(3, 2, 1)), plant.T)
-_, s_try = no.frequency_gain(ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)), np.eye(2),
-                                   dt=plant.T) - ct.series(G_rf, P_try), 4000)
-print(f"a random FIR P gives J = {s_try.max():.3f}")
-assert all(abs(g - 1) < 1e-5 for _, g, _, _ in mm_rows) and s_try.max() >= 1 - 1e-9
+mm_rows = isolation.fir_matching_rows(G_rf, orders=(0, 1, 2, 4))
+show_table(mm_rows, fmt={"γ from the SDP": ".6f", "sweep max σ": ".6f", "max |P_j|": ".1e"})
+J_random = isolation.matching_error_gain(G_rf, mm.fir_filter(rng.normal(size=(3, 2, 1)),
+                                                                plant.T))
 norm_sdp, norm_sweep = mm.hinf_norm_sdp(G_rf), no.frequency_gain(G_rf, 4000)[1].max()
-print(f"||G_rf||_inf: SDP {norm_sdp:.6f}, sweep {norm_sweep:.6f}")
+print(f"a random FIR P gives J = {J_random:.3f};  ||G_rf||_inf: SDP {norm_sdp:.6f}, "
+      f"sweep {norm_sweep:.6f}")
+assert all(abs(r["γ from the SDP"] - r["sweep max σ"]) < 1e-5 * max(1, r["sweep max σ"])
+           for r in mm_rows)
 assert abs(norm_sdp - norm_sweep) < 1e-5 * norm_sweep
 claim("a P minimising (14) isolates the two faults", "Sec. 5, Step 4", "P found, 2-component r",
-      f"min J = {mm_rows[-1][1]:.4f} for every FIR order, attained by P ≈ 0; J ≥ 1 for every P",
-      "fails (no isolation possible)")
+      f"min J = {mm_rows[-1]['γ from the SDP']:.4f} for every FIR order, attained by P ≈ 0; "
+      "J ≥ 1 for every P", "fails (no isolation possible)",
+      evidence=all(abs(r["γ from the SDP"] - 1) < 1e-5 for r in mm_rows)
+      and J_random >= 1 - 1e-9)
 
 # %% [markdown]
 # The optimum of (14) is exactly 1 and is attained by $P = 0$. It cannot be lower for *any* $P$:
@@ -506,51 +442,32 @@ claim("a P minimising (14) isolates the two faults", "Sec. 5, Step 4", "P found,
 # placement at $\{0.3, 0.35\}$ — the disturbance then leaks in through the dynamics. The runs
 # go through the book's campaign runner (`ftcbook.book.campaign`: chunks of 5 000 runs on Dask
 # workers, each chunk seeded from the campaign seed and its index, counts summed in run order).
+# The three panels show, against the threshold, the false alarms per healthy sample, the
+# probability of detecting the fault within the 30 samples after it, and the mean delay of the
+# actuator fault's detection (solid lines: decoupled; dashed: not decoupled).
 
 # %%
 det = read_json("data/ncs/detection.json", "pipelines")
-J = np.array(det["thresholds"])
-cases = {(c["sigma"], c["fault"], c["observer"]): c for c in det["cases"]}
-fig, ax = plt.subplots(1, 3, figsize=(13, 3.6))
-for (sigma, fault, obs), c in cases.items():
-    style = "-" if obs == "decoupled" else "--"
-    lab = f"{obs}, σ={sigma}"
-    if fault == "actuator":
-        ax[0].loglog(J, np.maximum(c["false_alarm_rate"], 1e-6), style, label=lab)
-        ax[2].semilogx(J, np.array(c["mean_delay"], dtype=float), style, label=lab)
-    ax[1].semilogx(J, c["detection_probability"], style,
-                   label=f"{obs}, σ={sigma}, {fault}")
-ax[0].set(xlabel="threshold J", ylabel="false-alarm rate per sample", ylim=(1e-6, 1.5))
-ax[1].set(xlabel="threshold J", ylabel="detection probability (30 samples)")
-ax[2].set(xlabel="threshold J", ylabel="mean detection delay, actuator (samples)")
-for a in ax:
-    a.legend(fontsize=6)
-fig.tight_layout()
+fig = figures.detection_figure(det)
 
+# %% [markdown]
+# One number summarises each case: the smallest threshold at which no run raised a false alarm
+# (`detection.quiet_threshold`), with the detection probability and mean delay the test still
+# achieves there.
 
-def first_quiet(c):
-    """Smallest threshold with no false alarm in any run, and the detection there."""
-    i = int(np.argmax(np.array(c["false_alarm_probability"]) == 0))
-    return J[i], c["detection_probability"][i], c["mean_delay"][i]
-
-
-lines = ["| σ | fault | observer | smallest J with no false alarm | detection prob. | mean delay |",
-         "|---|---|---|---|---|---|"]
-for key, c in cases.items():
-    j0, pd, dl = first_quiet(c)
-    lines.append(f"| {key[0]} | {key[1]} | {key[2]} | {j0:.3f} | {pd:.4f} | {dl:.2f} |")
-display(Markdown("\n".join(lines)))
-for sigma in (0.02, 0.1):
-    jd = first_quiet(cases[(sigma, "actuator", "decoupled")])[0]
-    jn = first_quiet(cases[(sigma, "actuator", "not_decoupled")])[0]
-    assert jn > 3 * jd
-    assert first_quiet(cases[(sigma, "actuator", "decoupled")])[1] == 1.0
+# %%
+show_table(detection.quiet_rows(det), fmt={"smallest J with no false alarm": ".3f",
+                                           "detection prob.": ".4f", "mean delay": ".2f"})
+cases, J = detection.cases(det), np.array(det["thresholds"])
+quiet = {(s, obs): detection.quiet_threshold(cases[(s, "actuator", obs)], J)
+         for s in (0.02, 0.1) for obs in ("decoupled", "not_decoupled")}
 assert det["batch_check_max_error"] < 1e-9
 claim("decoupling improves detection", "implied (Sec. 3)", "—",
-      "no-false-alarm threshold "
-      + ", ".join(f"σ={s}: {first_quiet(cases[(s, 'actuator', 'decoupled')])[0]:.2f} vs "
-                  f"{first_quiet(cases[(s, 'actuator', 'not_decoupled')])[0]:.2f}"
-                  for s in (0.02, 0.1)), "holds (pipeline)")
+      "no-false-alarm threshold " + ", ".join(f"σ={s}: {quiet[s, 'decoupled'][0]:.2f} vs "
+                                              f"{quiet[s, 'not_decoupled'][0]:.2f}"
+                                              for s in (0.02, 0.1)), "holds (pipeline)",
+      evidence=all(quiet[s, "not_decoupled"][0] > 3 * quiet[s, "decoupled"][0]
+                   and quiet[s, "decoupled"][1] == 1.0 for s in (0.02, 0.1)))
 
 # %% [markdown]
 # With decoupling, only noise reaches the fault-free residual, and a threshold a few noise
@@ -565,7 +482,7 @@ claim("decoupling improves detection", "implied (Sec. 3)", "—",
 # ## Claims checked
 
 # %%
-display(Markdown(claims.markdown()))
+claims.show()
 assert len(claims) >= 10
 
 # %% [markdown]

@@ -33,35 +33,24 @@
 # whether it holds. It uses the thesis's convention that **world $y$ is vertical**.
 
 # %%
-
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import HTML, Markdown, display
+from IPython.display import display
 
+from ftcbook.arm import crosscheck, loop_studies, observers, workspace
+from ftcbook.arm import figures as arm_figures
 from ftcbook.arm import kinematics as kin
-from ftcbook.arm import multibody as mb
 from ftcbook.arm import newton_euler as ne
-from ftcbook.arm.computed_torque import DOUBLE_INTEGRATOR, simulate
-from ftcbook.arm.observers import full_order_observer, reduced_order_observer
-from ftcbook.arm.parameters import (
-    IRB120_LENGTHS,
-    IRB120_MASSES,
-    irb120_distributed,
-    irb120_point_mass,
-)
+from ftcbook.arm.computed_torque import DOUBLE_INTEGRATOR, ClosedLoop, simulate
+from ftcbook.arm.computed_torque import observer_stability_margin as stability_margin
+from ftcbook.arm.parameters import irb120_distributed, irb120_point_mass, irb120_rows
 from ftcbook.book.claims import ClaimsTable
 from ftcbook.book.manifest import read_json
-from ftcbook.control.linear_design import (
-    controllability_matrix,
-    observability_matrix,
-    observer_gain,
-    state_feedback_gain,
-)
+from ftcbook.book.tables import show_table
+from ftcbook.control import linear_design as ld
 
 claims = ClaimsTable("thesis")  # the "claims checked" table, filled as claims are proved
 claim = claims.add
-
-
 point, dist = irb120_point_mass(), irb120_distributed()
 
 # %% [markdown]
@@ -90,23 +79,15 @@ point, dist = irb120_point_mass(), irb120_distributed()
 # assumptions 1–4 of Sec. 3.2) and a distributed one (centre of mass at mid-link, the URDF's
 # central inertia tensors). The thesis's geometry is not the real robot's — the IRB 120's first
 # offset is vertical — so the second model is a realistic-magnitude test case, not the ABB arm.
+#
+# The table lists the values taken. Below it, a first check of the model: at 500 random poses
+# the closed form above, the chained transforms of eq. (3.5) and Drake's kinematics of the same
+# arm (`crosscheck.kinematics_gap`) must put the tool in the same place.
 
 # %%
-display(Markdown(
-    "| link | length (m) | mass (kg) | where from |\n|---|---|---|---|\n"
-    + "\n".join(f"| {i + 1} | {L:.3f} | {m:.3f} | {src} |" for i, (L, m, src) in enumerate(zip(
-        IRB120_LENGTHS, IRB120_MASSES,
-        ["joint 2 offset 0.29 m; link_1 mass", "joint 3 offset 0.27 m; link_2 mass",
-         "0.302 + 0.072 m to the flange; links 3–6 masses"], strict=True)))))
-
-# The closed form equals the chained transforms of eq. (3.5), and Drake's own kinematics.
-rng = np.random.default_rng(1)
-Q = rng.uniform(-np.pi, np.pi, (500, 3))
-chain = kin.link_transforms(point, Q)[:, 3, :3, 3]
-plant, context = mb.drake_plant(point)
-fk_gap = max(np.abs(chain - kin.forward_kinematics(point, Q)).max(),
-             np.abs(mb.drake_tool_position(plant, context, Q) - kin.forward_kinematics(point, Q))
-             .max())
+show_table(irb120_rows(), fmt={"length (m)": ".3f", "mass (kg)": ".3f"})
+fk_gap = crosscheck.kinematics_gap(point, np.random.default_rng(1).uniform(-np.pi, np.pi,
+                                                                           (500, 3)))
 print(f"closed-form FK vs transform chain vs Drake, 500 poses: max gap {fk_gap:.1e} m")
 assert fk_gap < 1e-12
 
@@ -134,6 +115,10 @@ except kin.UnreachableTargetError as err:
     print("refused:", err)
 
 # %% [markdown]
+# This target has all four: two with joint 1 facing it and two with joint 1 turned by $\pi$,
+# each elbow up and elbow down (the elbow angles come in pairs $\pm\theta_3$). The target at
+# 1.2 m lies beyond the reach $l_2 + l_3$ of every branch.
+#
 # The thesis prints (eqs. 3.18–3.25)
 #
 # $$\theta_1 = \pm\arccos\frac{P_x}{\sqrt{P_x^2+P_z^2}},\qquad
@@ -152,25 +137,14 @@ except kin.UnreachableTargetError as err:
 
 # %%
 ws = read_json("data/manipulator/workspace.json", "pipelines")
-grid = ws["cartesian_grid"]
-rows = ["| formulas | exact (error < 1 µm) | median error | exact where target in front of joint 2 "
-        "and forearm outward |", "|---|---|---|---|"]
-for name, r in grid["thesis"].items():
-    rows.append(f"| {name} | {100 * r['fraction_exact']:.1f} % | {r['median_error_m']:.3g} m | "
-                f"{100 * r['fraction_exact_where_forearm_outward']:.1f} % |")
-rows.append(f"| ours, all branches (atan2) | 100 % of {grid['n_reachable']} reachable targets | — "
-            f"| max error {grid['max_fk_error_m']:.1e} m |")
-display(Markdown("\n".join(rows)))
-jg = ws["joint_grid"]
+grid, jg = ws["cartesian_grid"], ws["joint_grid"]
+show_table(workspace.thesis_ik_rows(grid))
 print(f"joint grid: {jg['n_configurations']} configurations, each among the branches of its own "
       f"tool position to {jg['max_angle_gap_rad']:.1e} rad")
 assert grid["max_fk_error_m"] < 1e-10 and jg["max_angle_gap_rad"] < 1e-6
 printed = grid["thesis"]["as printed, theta_2 from the horizontal"]
 printed_v = grid["thesis"]["as printed, theta_2 from the vertical"]
 repaired = grid["thesis"]["with the two repairs"]
-assert printed["fraction_exact"] == 0.0 and printed_v["fraction_exact"] == 0.0
-assert repaired["fraction_exact_where_forearm_outward"] == 1.0
-assert repaired["fraction_exact"] < 0.9   # arccos/arcsin ranges miss the rest
 
 # %% [markdown]
 # The printed formulas reach **no** target exactly under either reading. With the two repairs
@@ -181,34 +155,24 @@ assert repaired["fraction_exact"] < 0.9   # arccos/arcsin ranges miss the rest
 # genuine second solution of joint 1 is $\theta_1+\pi$.
 
 # %%
-sl = ws["slice_z0"]
-x = np.array(sl["x"])
-fig, axes = plt.subplots(1, 3, figsize=(13, 4), sharey=True)
-for ax, name, err in zip(axes, sl["readings"], np.array(sl["error_m"], dtype=float),
-                         strict=True):
-    im = ax.pcolormesh(x, x, np.log10(np.maximum(err, 1e-16)), vmin=-16, vmax=0, cmap="viridis")
-    ax.set_title(name, fontsize=9)
-    ax.set_xlabel("$p_x$ (m)")
-    ax.set_aspect("equal")
-axes[0].set_ylabel("$p_y$ (m), vertical")
-fig.colorbar(im, ax=axes, label="log10 FK error of the formula (m)")
-fig.suptitle("Thesis IK (3.18)–(3.25) on the vertical plane $p_z=0$ (white: out of reach)")
+fig = arm_figures.ik_slice_figure(ws["slice_z0"])
 plt.show()
 plus = repaired["fraction_exact_plus_sign_given_pz_le_0"]
 minus = repaired["fraction_exact_minus_sign_given_pz_le_0"]
 print(f"repaired formulas, targets with p_z <= 0: '+' exact on {100 * plus:.0f} %, "
       f"'-' on {100 * minus:.0f} % (the grid's p_z = 0 layer)")
-assert plus > 5 * minus
-
 claim("IK (3.22)–(3.25) as printed", "Sec. 3.3", "valid in the upper/lower half-planes",
       f"exact on 0 % of {grid['n_reachable']} reachable targets (either reading of θ2)",
-      "does not hold")
+      "does not hold",
+      evidence=printed["fraction_exact"] == 0.0 and printed_v["fraction_exact"] == 0.0)
 claim("IK (3.18): θ1 = ± arccos(...)", "eq. 3.18", "a pair of solutions",
       f"the sign is set by sgn(p_z) ('+' {100 * plus:.0f} % vs '-' {100 * minus:.0f} % for "
-      "p_z ≤ 0); the second solution is θ1 + π", "does not hold")
+      "p_z ≤ 0); the second solution is θ1 + π", "does not hold", evidence=plus > 5 * minus)
 claim("IK with the two repairs", "eqs. 3.22, 3.25", "—",
       f"exact on {100 * repaired['fraction_exact']:.0f} %; on 100 % of targets in front with "
-      "forearm outward", "corrected")
+      "forearm outward", "corrected",
+      evidence=repaired["fraction_exact_where_forearm_outward"] == 1.0
+      and repaired["fraction_exact"] < 0.9)   # arccos/arcsin ranges miss the rest
 
 # %% [markdown]
 # **Drake's `InverseKinematics` program.** The same question as a nonlinear program: find $q$
@@ -217,12 +181,8 @@ claim("IK with the two repairs", "eqs. 3.22, 3.25", "—",
 # may fail where our closed form cannot:
 
 # %%
-rows = ["| solver | targets | solved | max FK error | max distance to one of our branches | "
-        "failures |", "|---|---|---|---|---|---|"]
-for r in ws["drake_ik"]:
-    rows.append(f"| {r['solver']} | {r['targets']} | {r['solved']} | {r['max_fk_error_m']:.1e} m "
-                f"| {r['max_gap_to_a_branch_rad']:.1e} rad | {'; '.join(r['failures']) or '—'} |")
-display(Markdown("\n".join(rows)))
+show_table(workspace.drake_ik_rows(ws["drake_ik"]),
+           fmt={"max FK error (m)": ".1e", "max distance to one of our branches (rad)": ".1e"})
 for r in ws["drake_ik"]:
     assert r["max_gap_to_a_branch_rad"] < 1e-4 and r["solved"] >= 0.8 * r["targets"]
 
@@ -249,38 +209,21 @@ for r in ws["drake_ik"]:
 # same parameters, at random states:
 
 # %%
-import pinocchio as pin
-
-rng = np.random.default_rng(2)
-Q, QD, QDD = rng.uniform(-np.pi, np.pi, (3, 400, 3))
-rows = ["| model | τ vs Drake | τ vs Pinocchio | M vs Drake | M vs Pinocchio | V vs Drake | "
-        "G vs Drake |", "|---|---|---|---|---|---|---|"]
-worst = 0.0
-for arm in (point, dist):
-    plant, context = mb.drake_plant(arm)
-    model, data = mb.pinocchio_model(arm)
-    tau = ne.inverse_dynamics(arm, Q, QD, QDD)
-    tau_pin = np.array([pin.rnea(model, data, q, qd, qdd) for q, qd, qdd in zip(Q, QD, QDD,
-                                                                                  strict=True)])
-    M_pin = []
-    for q in Q:
-        Mq = pin.crba(model, data, q)
-        M_pin.append(np.triu(Mq) + np.triu(Mq, 1).T)
-    gaps = [np.abs(tau - mb.drake_inverse_dynamics(plant, context, Q, QD, QDD)).max(),
-            np.abs(tau - tau_pin).max(),
-            np.abs(ne.mass_matrix(arm, Q) - mb.drake_mass_matrix(plant, context, Q)).max(),
-            np.abs(ne.mass_matrix(arm, Q) - np.array(M_pin)).max(),
-            np.abs(ne.bias_terms(arm, Q, QD) - mb.drake_bias(plant, context, Q, QD)).max(),
-            np.abs(ne.gravity_torques(arm, Q) - mb.drake_gravity(plant, context, Q)).max()]
-    worst = max(worst, max(gaps))
-    rows.append(f"| {arm.name} | " + " | ".join(f"{g:.1e}" for g in gaps) + " |")
-display(Markdown("\n".join(rows)))
+Q, QD, QDD = np.random.default_rng(2).uniform(-np.pi, np.pi, (3, 400, 3))
+gaps = {arm.name: crosscheck.dynamics_gaps(arm, Q, QD, QDD) for arm in (point, dist)}
+show_table(gaps, index="model", fmt=".1e")
+worst = max(max(g.values()) for g in gaps.values())
 print(f"largest disagreement over 400 states, both models: {worst:.1e} (N m or kg m²)")
-assert worst < 1e-10
 claim("Newton–Euler recursion", "eqs. 3.7–3.17", "—",
-      f"equals Drake and Pinocchio to {worst:.0e} at 400 states, both mass models", "holds")
+      f"equals Drake and Pinocchio to {worst:.0e} at 400 states, both mass models", "holds",
+      evidence=worst < 1e-10)
 
 # %% [markdown]
+# Every gap is at the level of floating-point round-off for torques of tens of newton-metres:
+# the recursion, and the mass matrix, bias and gravity terms derived from it, are the same
+# functions as the peers' for both mass models — including the distributed one, whose inertia
+# tensors exercise the parts of eqs. (3.11) and (3.15) the point masses leave at zero.
+#
 # **Speed.** The benchmark pipeline (`make bench`) times, in one run on one machine, our batched
 # recursion over $10^4$ states against Pinocchio's `rnea` and Drake's `CalcInverseDynamics`
 # called once per state from Python — the way a Python user would call them — and our own code
@@ -288,17 +231,7 @@ claim("Newton–Euler recursion", "eqs. 3.7–3.17", "—",
 
 # %%
 bench = read_json("data/manipulator/bench.json", "bench")
-rows = ["| model | ours, batched | Pinocchio `rnea` loop | Drake loop | ours / Pinocchio | "
-        "ours / Drake | ours, one state per call | M: ours / `crba` |",
-        "|---|---|---|---|---|---|---|---|"]
-for m in bench["models"].values():
-    t, r = m["seconds_per_state"]["inverse_dynamics"], m["ratios"]
-    rows.append(f"| {m['name']} | {1e6 * t['ours_batched']:.2f} µs | "
-                f"{1e6 * t['pinocchio_loop']:.2f} µs | {1e6 * t['drake_loop']:.2f} µs | "
-                f"**{r['ours_batched/pinocchio']:.2f}** | "
-                f"{r['ours_batched/drake']:.3f} | {1e6 * t['ours_single_state_loop']:.0f} µs | "
-                f"{r['mass_matrix_ours_batched/pinocchio']:.2f} |")
-display(Markdown("\n".join(rows)))
+show_table(crosscheck.bench_rows(bench), fmt=crosscheck.BENCH_FORMAT)
 machine = bench["machine"]
 print(f"{bench['states']} states, best of {bench['repeats']} runs, on {machine['cpu_count']} "
       f"cores ({machine['machine']}); per-state times")
@@ -326,22 +259,18 @@ claim("batched Newton–Euler at most half of Pinocchio's per-state time", "our 
 
 # %%
 A, B, C = DOUBLE_INTEGRATOR
-Qc = controllability_matrix(A, B)
-poles_c = np.array([-1 + 1j, -1 - 1j])
-char = np.real(np.poly(poles_c))                    # coefficients of (λ+1-j)(λ+1+j)
-phiA = char[0] * A @ A + char[1] * A + char[2] * np.eye(2)
-K_hand = np.array([[0.0, 1.0]]) @ np.linalg.solve(Qc, phiA)   # eq. (3.37) written out
-K = state_feedback_gain(A, B, poles_c)                        # python-control's acker
+hand = loop_studies.ackermann_by_hand(A, B, [-1 + 1j, -1 - 1j])   # eq. (3.37) written out
+Qc, char = hand["Q_c"], hand["char"]
+K = ld.state_feedback_gain(A, B, [-1 + 1j, -1 - 1j])                 # python-control's acker
 print("Q_c =", Qc.tolist(), " rank", np.linalg.matrix_rank(Qc))
-print("characteristic polynomial of the poles -1±j:", char, "  K (3.37) =", K_hand, " K =", K)
-assert np.allclose(K_hand, K) and np.allclose(K, [[2.0, 2.0]])
-assert np.allclose(char, [1.0, 2.0, 2.0])
-assert np.allclose(Qc, [[0, 1], [1, 0]]) and np.linalg.matrix_rank(Qc) == 2
+print("characteristic polynomial of the poles -1±j:", char, "  K (3.37) =", hand["K"],
+      " K =", K)
 claim("Q_c and its rank", "eqs. 3.33–3.34", "[[0,1],[1,0]], rank 2", "[[0,1],[1,0]], rank 2",
-      "holds")
+      "holds", evidence=np.allclose(Qc, [[0, 1], [1, 0]]) and np.linalg.matrix_rank(Qc) == 2)
 claim("characteristic polynomial for −1 ± j", "eq. 3.35", "λ² − 2λ + 2", "λ² + 2λ + 2",
-      "sign slip (3.36 uses the right one)")
-claim("Ackermann gain", "eq. 3.38", "K = [2, 2]", f"K = {K.ravel().tolist()}", "holds")
+      "sign slip (3.36 uses the right one)", evidence=np.allclose(char, [1.0, 2.0, 2.0]))
+claim("Ackermann gain", "eq. 3.38", "K = [2, 2]", f"K = {K.ravel().tolist()}", "holds",
+      evidence=np.allclose(hand["K"], K) and np.allclose(K, [[2.0, 2.0]]))
 
 # %% [markdown]
 # The printed polynomial $\lambda^2 - 2\lambda + 2$ has roots $1\pm j$ — unstable. It is a sign
@@ -355,16 +284,16 @@ claim("Ackermann gain", "eq. 3.38", "K = [2, 2]", f"K = {K.ravel().tolist()}", "
 # $z' = -\ell z - \ell^2 y + v$, $\hat{\dot\theta} = z + \ell y$, with its single pole at $-\ell$.
 
 # %%
-V = observability_matrix(A, C)
-L = observer_gain(A, C, [-5.0, -5.0])
-full = full_order_observer(A, B, C, [-5.0, -5.0])
-reduced = reduced_order_observer(A, B, C, [-5.0])
+V = ld.observability_matrix(A, C)
+L = ld.observer_gain(A, C, [-5.0, -5.0])
+full = observers.full_order_observer(A, B, C, [-5.0, -5.0])
+reduced = observers.reduced_order_observer(A, B, C, [-5.0])
 print("rank V =", np.linalg.matrix_rank(V), "  L =", L.ravel(), "  A - LC =", full.F.tolist())
-assert np.linalg.matrix_rank(V) == 2
-assert np.allclose(L.ravel(), [10, 25]) and np.allclose(full.F, [[-10, 1], [-25, 0]])
-claim("observability of (A, C)", "eq. 3.44", "rank V = 2", "rank V = 2", "holds")
+claim("observability of (A, C)", "eq. 3.44", "rank V = 2", "rank V = 2", "holds",
+      evidence=np.linalg.matrix_rank(V) == 2)
 claim("observer gain for poles at −5", "eqs. 3.49–3.51", "L = [10, 25], A−LC = [[−10,1],[−25,0]]",
-      f"L = {L.ravel().tolist()}, A−LC = {full.F.tolist()}", "holds")
+      f"L = {L.ravel().tolist()}, A−LC = {full.F.tolist()}", "holds",
+      evidence=np.allclose(L.ravel(), [10, 25]) and np.allclose(full.F, [[-10, 1], [-25, 0]]))
 
 # %% [markdown]
 # ## 6. The closed loop of Sec. 3.6 (figs 3.12–3.17)
@@ -377,62 +306,41 @@ claim("observer gain for poles at −5", "eqs. 3.49–3.51", "L = [10, 25], A−
 # %%
 q0 = np.radians([20.0, 30.0, -20.0])
 run_full = simulate(point, point, K, full, q0, np.zeros((3, 2)), np.zeros(3), t_final=100.0)
-# For a fair race both observers start with the same error: angles right, rates off by 1 rad/s
-# (a reduced-order observer cannot be wrong about the angle it measures).
-x_hat0 = np.column_stack([q0, -np.ones(3)])
-fair = {obs.kind: simulate(point, point, K, obs, q0,
-                           np.array([obs.initial_state(x_hat0[j], [q0[j]]) for j in range(3)]),
-                           np.zeros(3), t_final=10.0, n_samples=1001)
-        for obs in (full, reduced)}
-
-fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True)
-for j in range(3):
-    for row, (true, est, unit) in enumerate(((run_full.q, run_full.q_hat, "°"),
-                                             (run_full.qd, run_full.qd_hat, "°/s"))):
-        ax = axes[row, j]
-        ax.plot(run_full.t, np.degrees(true[:, j]), label=f"$x_{j + 1 + 3 * row}$")
-        ax.plot(run_full.t, np.degrees(est[:, j]), "--", label=f"$x_{j + 1 + 3 * row}$ estimate")
-        ax.set_title(f"fig. 3.{12 + j + 3 * row}: joint {j + 1} {'angle' if row == 0 else 'rate'}",
-                     fontsize=9)
-        ax.set_ylabel(unit)
-        ax.set_xlim(0, 15)
-        ax.legend(fontsize=8)
-for ax in axes[1]:
-    ax.set_xlabel("time (s)  [first 15 s of 100 s shown]")
-fig.suptitle("Full-order observer in the loop (cf. thesis figs 3.12–3.17)")
-plt.tight_layout()
+fig = arm_figures.observer_loop_figure(run_full, t_max=15.0)
 plt.show()
 
+# %% [markdown]
+# The estimates start at zero, so the first seconds show the transient the thesis describes: the
+# rate estimates swing far off and the angle estimates overshoot before both lock on. Three
+# numbers make its statements testable: when every estimation error falls below $10^{-3}$ for
+# good (`ClosedLoopRun.settling_time`), the largest error of a rate estimate, and the angles left
+# after 100 s. To compare the two observers on equal terms we also run them from the *same*
+# initial error, with the same pole at $-5$ (`loop_studies.observer_race`): angles right and
+# every rate estimate off by 1 rad/s, since a reduced-order observer cannot be wrong about the
+# angle it measures.
 
-def settle_time(run, tol=1e-3):
-    """First time after which every estimation error stays below tol (rad, rad/s)."""
-    err = run.estimation_error().max(axis=1)
-    above = np.nonzero(err > tol)[0]
-    return run.t[above[-1] + 1] if len(above) else 0.0
-
-
-t_full = settle_time(run_full)
-t_full_fair, t_red_fair = settle_time(fair["full-order"]), settle_time(fair["reduced-order"])
+# %%
+fair = loop_studies.observer_race(point, K, (full, reduced), q0, rate_error=1.0, t_final=10.0)
+t_full = run_full.settling_time(1e-3)
+t_full_fair, t_red_fair = (fair[k].settling_time(1e-3) for k in ("full-order", "reduced-order"))
 peak_rate_err = np.degrees(np.abs(run_full.qd - run_full.qd_hat).max())
-overshoot = np.degrees((run_full.q_hat - run_full.q).max(axis=0))
-print(f"estimation error below 1e-3 after {t_full:.2f} s (full-order from zero)")
-print(f"same initial rate error of 1 rad/s: below 1e-3 after {t_full_fair:.2f} s (full-order), "
-      f"{t_red_fair:.2f} s (reduced-order, same pole -5)")
-print(f"largest rate-estimate error {peak_rate_err:.0f} °/s; final |q| = "
-      f"{np.degrees(np.abs(run_full.q[-1]).max()):.1e} °")
-assert t_full < 5.0 and np.abs(run_full.q[-1]).max() < 1e-8
-assert t_red_fair < t_full_fair
+overshoot = np.degrees((run_full.q_hat - run_full.q).max(axis=0)).max()
+q_final = np.degrees(np.abs(run_full.q[-1]).max())
+print(f"estimation error below 1e-3 after {t_full:.2f} s (full-order from zero); same initial "
+      f"rate error of 1 rad/s: below 1e-3 after {t_full_fair:.2f} s (full-order), "
+      f"{t_red_fair:.2f} s (reduced-order, same pole -5); largest rate-estimate error "
+      f"{peak_rate_err:.0f} °/s; final |q| = {q_final:.1e} °")
 claim("estimates converge after a few seconds", "Sec. 3.6", "a few seconds",
-      f"error < 1e-3 after {t_full:.1f} s", "holds")
+      f"error < 1e-3 after {t_full:.1f} s", "holds", evidence=t_full < 5.0)
 claim("static error goes to zero", "Sec. 3.4.2", "zero",
-      f"max θ(100 s) = {np.degrees(np.abs(run_full.q[-1]).max()):.0e} ° (exact model)", "holds")
+      f"max θ(100 s) = {q_final:.0e} ° (exact model)", "holds",
+      evidence=np.abs(run_full.q[-1]).max() < 1e-8)
 claim("oscillation of the estimates at the start", "Sec. 3.6", "yes",
       f"rate estimate off by up to {peak_rate_err:.0f} °/s, angle estimate overshoots by "
-      f"{overshoot.max():.1f} °", "holds")
+      f"{overshoot:.1f} °", "holds", evidence=peak_rate_err > 0 and overshoot > 0)
 claim("full-order converges faster than reduced-order", "Sec. 3.6", "yes (poles not given)",
       f"same pole −5, same initial error: reduced-order {t_red_fair:.2f} s vs full-order "
-      f"{t_full_fair:.2f} s to 1e-3",
-      "not reproduced")
+      f"{t_full_fair:.2f} s to 1e-3", "not reproduced", evidence=t_red_fair < t_full_fair)
 
 # %% [markdown]
 # With equal poles the reduced-order observer is the faster one: it does not have to estimate
@@ -458,41 +366,44 @@ claim("full-order converges faster than reduced-order", "Sec. 3.6", "yes (poles 
 # part) and check the prediction against the eigenvalues of the full closed loop's Jacobian.
 
 # %%
-from ftcbook.arm.computed_torque import ClosedLoop, observer_stability_margin
-
-angles = np.radians(np.linspace(-180, 180, 121))
-Q2, Q3 = np.meshgrid(angles, angles, indexing="ij")
-poses = np.column_stack([np.zeros(Q2.size), Q2.ravel(), Q3.ravel()])
-margin = observer_stability_margin(point, poses, L).reshape(Q2.shape)
+angles, margin = loop_studies.margin_map(point, L, n=121)
 unstable = float(np.mean(margin < 0))
 need = float(np.max(L[1, 0] - margin))          # the l2 that makes every pose stable
 p_needed = np.sqrt(need)
 print(f"thesis observer (l2 = 25): locally unstable at {100 * unstable:.1f} % of poses; "
       f"every pose needs l2 > {need:.1f}, i.e. a double pole beyond -{p_needed:.2f}")
-
 q_bad = np.radians([37.9, 107.7, -93.4])       # the pick-and-place set-point below
-ev_bad = ClosedLoop(point, point, K, full, q_bad).equilibrium_eigenvalues()
-fast = full_order_observer(A, B, C, [-12.0, -12.0])
-ev_fast = ClosedLoop(point, point, K, fast, q_bad).equilibrium_eigenvalues()
-m_bad = observer_stability_margin(point, q_bad, L)
-print(f"at {np.degrees(q_bad).round(1)} °: margin {m_bad:.2f}; closed-loop Jacobian's largest "
-      f"real part {ev_bad.real.max():+.3f} (poles -5), {ev_fast.real.max():+.3f} (poles -12)")
-predicted = (-10 + np.sqrt(100 - 4 * m_bad)) / 2   # root of λ² + 10λ + margin
-assert m_bad < 0 and np.isclose(ev_bad.real.max(), predicted, atol=1e-4)
-assert ev_fast.real.max() < 0 and 0.05 < unstable < 0.95 and p_needed < 12
-assert observer_stability_margin(point, poses, fast.G).min() > 0   # poles -12: every pose
-
-fig, ax = plt.subplots(figsize=(6, 4.5))
-cs = ax.contourf(np.degrees(angles), np.degrees(angles), margin.T, levels=20, cmap="RdBu")
-ax.contour(np.degrees(angles), np.degrees(angles), margin.T, levels=[0], colors="k")
-ax.plot(*np.degrees(q_bad[1:]), "k*", ms=12)
-fig.colorbar(cs, label=r"$l_2 + \min s$  (s$^{-2}$)")
-ax.set(xlabel=r"$\theta_2$ (°)", ylabel=r"$\theta_3$ (°)",
-       title="Local stability margin of the thesis loop (black: 0; ★ set-point below)")
+fig = arm_figures.margin_figure(angles, margin, mark=q_bad)
 plt.show()
+
+# %% [markdown]
+# The margin is lowest, far below zero, around $\theta_2 = 90°$, $\theta_3 = 0$ — the arm
+# stretched straight up, both links an inverted pendulum over joint 2 — and highest where the
+# arm hangs below its joints ($\theta_2 < 0$). The zero contour leaves nearly half the grid on
+# the unstable side.
+#
+# The prediction can be checked at one pose. At the star — the set-point of Sec. 8 — the
+# linearised error obeys $\lambda^2 + l_1\lambda + (l_2 + \min s) = 0$ with $l_1 = 10$, so a
+# negative margin gives a real eigenvalue $\lambda = \big(-l_1 + \sqrt{l_1^2 - 4(l_2 + \min s)}
+# \big)/2 > 0$; the Jacobian of the full closed loop (arm, controller and observers, by central
+# differences) must have the same one. Observer poles moved to $-12$ should make that pose, and
+# every pose of the grid, stable.
+
+# %%
+ev_bad = ClosedLoop(point, point, K, full, q_bad).equilibrium_eigenvalues()
+fast = observers.full_order_observer(A, B, C, [-12.0, -12.0])
+ev_fast = ClosedLoop(point, point, K, fast, q_bad).equilibrium_eigenvalues()
+m_bad = stability_margin(point, q_bad, L)
+predicted = (-10 + np.sqrt(100 - 4 * m_bad)) / 2   # root of λ² + 10λ + margin
+print(f"at {np.degrees(q_bad).round(1)} °: margin {m_bad:.2f} (predicted largest eigenvalue "
+      f"{predicted:+.3f}); closed-loop Jacobian's largest real part {ev_bad.real.max():+.3f} "
+      f"(poles -5), {ev_fast.real.max():+.3f} (poles -12)")
+assert m_bad < 0 and np.isclose(ev_bad.real.max(), predicted, atol=1e-4)
 claim("observer with poles at −5 suffices (separation)", "Sec. 3.4.3", "implicit",
       f"locally unstable at {100 * unstable:.0f} % of poses; every pose needs a double pole "
-      f"beyond −{p_needed:.2f}", "does not hold; corrected")
+      f"beyond −{p_needed:.2f}", "does not hold; corrected",
+      evidence=ev_fast.real.max() < 0 and 0.05 < unstable < 0.95 and p_needed < 12
+      and loop_studies.margin_map(point, fast.G, n=121)[1].min() > 0)   # poles -12: every pose
 
 # %% [markdown]
 # The set-point used below lies in the unstable region: with the thesis's observer the arm never
@@ -508,72 +419,30 @@ claim("observer with poles at −5 suffices (separation)", "Sec. 3.4.3", "implic
 
 # %%
 target = np.array([0.45, 0.35, -0.35])
-sols = kin.inverse_kinematics(point, target)
-front = sols[np.abs(kin.wrap(sols[:, 0] - np.arctan2(-target[2], target[0]))) < 1e-9]
-q_ref = front[np.argmin(front[:, 2])]          # elbow up: the smaller (negative) elbow angle
+q_ref = kin.front_elbow_up(point, target)
 assert np.allclose(np.degrees(q_ref), np.degrees(q_bad), atol=0.1)
-run_thesis = simulate(point, point, K, full, q0, np.zeros((3, 2)), q_ref, t_final=12.0,
-                      n_samples=241)
-run = simulate(point, point, K, fast, q0, np.zeros((3, 2)), q_ref, t_final=12.0, n_samples=241)
-tool = kin.forward_kinematics(point, run.q)
+moves = {label: simulate(point, point, K, obs, q0, np.zeros((3, 2)), q_ref, t_final=12.0,
+                         n_samples=241)
+         for label, obs in (("observer poles −5 (thesis)", full), ("observer poles −12", fast))}
+run_thesis, run = moves.values()
 miss_thesis = np.linalg.norm(kin.forward_kinematics(point, run_thesis.q[-1]) - target)
-miss = np.linalg.norm(tool[-1] - target)
+miss = np.linalg.norm(kin.forward_kinematics(point, run.q[-1]) - target)
 print(f"set-point {np.degrees(q_ref).round(1)} °; tool error at 12 s: {1e3 * miss_thesis:.0f} mm "
       f"(observer poles -5), {1e3 * miss:.3f} mm (poles -12)")
 assert miss < 1e-3 and miss_thesis > 0.01
-
-fig, axes = plt.subplots(1, 3, figsize=(13, 3.2), sharex=True)
-for j, ax in enumerate(axes):
-    ax.plot(run_thesis.t, np.degrees(run_thesis.q[:, j]), label="observer poles −5 (thesis)")
-    ax.plot(run.t, np.degrees(run.q[:, j]), label="observer poles −12")
-    ax.axhline(np.degrees(q_ref[j]), color="k", lw=0.8, ls=":")
-    ax.set(title=f"joint {j + 1}", xlabel="time (s)", ylabel="°")
-axes[0].legend(fontsize=8)
-plt.tight_layout()
+fig = arm_figures.joint_moves_figure(moves, q_ref)
 plt.show()
 
+# %% [markdown]
+# The same move with the corrected observer in 3-D, as in the thesis's fig. 3.11: the arm at
+# four instants with the path of its tool, and then the whole move as an animation.
 
-def arm_points(q):
-    """Base, joint 2, joint 3 and tool positions (world frame) for one pose."""
-    T = kin.link_transforms(point, q)
-    return np.vstack([np.zeros(3), T[1, :3, 3], T[2, :3, 3], T[3, :3, 3]])
-
-
-def draw(ax, q):
-    """Draw the arm (thesis's y vertical is plotted upwards)."""
-    P = arm_points(q)
-    ax.plot(P[:, 0], P[:, 2], P[:, 1], "-o", lw=3, color="tab:orange")
-
-
-fig = plt.figure(figsize=(6, 5.5))
-ax = fig.add_subplot(projection="3d")
-for k in (0, 30, 60, 240):
-    draw(ax, run.q[k])
-ax.plot(tool[:, 0], tool[:, 2], tool[:, 1], "k--", lw=1, label="tool path")
-ax.scatter(*target[[0, 2, 1]], color="red", label="target")
-ax.set(xlabel="x (m)", ylabel="z (m)", zlabel="y (m), up", xlim=(-0.8, 0.8), ylim=(-0.8, 0.8),
-       zlim=(0, 0.9), title="cf. fig. 3.11: the arm at t = 0, 1.5, 3, 12 s")
-ax.legend()
+# %%
+fig = arm_figures.arm_poses_figure(point, run, target, frames=(0, 30, 60, 240))
 plt.show()
 
 # %%
-from matplotlib import animation
-
-fig = plt.figure(figsize=(5, 4.5), dpi=60)
-ax = fig.add_subplot(projection="3d")
-
-
-def frame(k):
-    ax.cla()
-    ax.set(xlim=(-0.8, 0.8), ylim=(-0.8, 0.8), zlim=(0, 0.9), xlabel="x", ylabel="z", zlabel="y")
-    draw(ax, run.q[k])
-    ax.plot(tool[: k + 1, 0], tool[: k + 1, 2], tool[: k + 1, 1], "k--", lw=1)
-    ax.set_title(f"t = {run.t[k]:.1f} s")
-
-
-anim = animation.FuncAnimation(fig, frame, frames=range(0, 241, 6), interval=120)
-display(HTML(anim.to_jshtml()))
-plt.close(fig)
+display(arm_figures.arm_animation(point, run, step=6))
 
 # %% [markdown]
 # ## 9. Beyond the source: how much the low-gain loop relies on the model
@@ -586,24 +455,12 @@ plt.close(fig)
 # from it.
 
 # %%
-from ftcbook.arm.parameters import ArmParameters
-
-cases = {"exact model": point,
-         "masses +5 %": ArmParameters(point.lengths, 1.05 * point.masses, point.com,
-                                      point.inertia, name="+5 %"),
-         "masses −5 %": ArmParameters(point.lengths, 0.95 * point.masses, point.com,
-                                      point.inertia, name="-5 %")}
-rows = ["| plant (controller: point masses) | final angle error | final tool error |",
-        "|---|---|---|"]
-finals = {}
-for name, plant_arm in cases.items():
-    r = simulate(plant_arm, point, K, fast, q0, np.zeros((3, 2)), q_ref, t_final=40.0,
-                 n_samples=401, rtol=1e-8)
-    e_q = np.degrees(np.abs(kin.wrap(r.q[-1] - q_ref)).max())
-    e_p = np.linalg.norm(kin.forward_kinematics(point, r.q[-1]) - target)
-    finals[name] = e_q
-    rows.append(f"| {name} | {e_q:.2g} ° | {1e3 * e_p:.3g} mm |")
-display(Markdown("\n".join(rows)))
+plants = {"exact model": point,
+          "masses +5 %": loop_studies.scaled_masses(point, 1.05, "+5 %"),
+          "masses −5 %": loop_studies.scaled_masses(point, 0.95, "-5 %")}
+rows = loop_studies.model_error_rows(plants, point, K, fast, q0, q_ref, target, t_final=40.0)
+show_table(rows, fmt={"final angle error (°)": ".2g", "final tool error (mm)": ".3g"})
+finals = {r["plant (controller: point masses)"]: r["final angle error (°)"] for r in rows}
 assert finals["exact model"] < 1e-4 and min(finals["masses +5 %"], finals["masses −5 %"]) > 1.0
 dG = ne.gravity_torques(point, q_ref) - ne.gravity_torques(dist, q_ref)
 print(f"point-mass vs distributed model at the set-point: gravity torques differ by "
@@ -620,7 +477,7 @@ assert np.abs(dG).max() > np.abs(0.05 * ne.gravity_torques(point, q_ref)).max()
 # ## Claims checked
 
 # %%
-display(Markdown(claims.markdown()))
+claims.show()
 assert len(claims) >= 12
 
 # %% [markdown]

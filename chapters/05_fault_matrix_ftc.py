@@ -29,18 +29,15 @@
 # the example of Sec. 4.5, and ask of each printed number whether it holds.
 
 # %%
-import dataclasses
-
-import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Markdown, display
 
 from ftcbook.book.claims import ClaimsTable
+from ftcbook.book.tables import show_table
+from ftcbook.smc import figures, study
 from ftcbook.smc import lyapunov_sdp as sdp
-from ftcbook.smc.fault_matrix import ThesisExample, Variant, simulate_example
+from ftcbook.smc.fault_matrix import ThesisExample
 
 claims = ClaimsTable("thesis")
-claim = claims.add
 ex = ThesisExample()
 tsm = ex.tsm
 
@@ -66,16 +63,14 @@ tsm = ex.tsm
 # refuses $\xi_1 \ge 1$) gets $\beta_1 = 11,\ \xi_1 = 11/15,\ \beta_2 = 0.7,\ \xi_2 = 13/7$.
 
 # %%
-try:
-    dataclasses.replace(tsm, beta1=0.7, xi1=(13, 7), beta2=11.0, xi2=(11, 15))
-except ValueError as err:
-    print("(4.34) as printed is refused:", err)
-ranges_ok = tsm.exponents["gamma1"] > 2 and 1 < tsm.exponents["gamma2"] < 2
-assert ranges_ok
-claim("γ1 = 23/11 ∈ (2, ∞), γ2 = 7/5 ∈ (1, 2), odd ratios", "eq. 4.33", "in range",
-      "in range (validated by odd_ratio)", "holds")
-claim("ξ1 ∈ (0,1), ξ2 > 1 with (ξ1, ξ2) = (13/7, 11/15)", "eqs. 4.8, 4.34", "(13/7, 11/15)",
-      "ξ1 = 13/7 > 1 is refused; the labels are swapped", "misprint, relabelled")
+refusal = study.printed_gains_error(tsm)
+print("(4.34) as printed is refused:", refusal)
+claims.add("γ1 = 23/11 ∈ (2, ∞), γ2 = 7/5 ∈ (1, 2), odd ratios", "eq. 4.33", "in range",
+           "in range (validated by odd_ratio)", "holds",
+           evidence=tsm.exponents["gamma1"] > 2 and 1 < tsm.exponents["gamma2"] < 2)
+claims.add("ξ1 ∈ (0,1), ξ2 > 1 with (ξ1, ξ2) = (13/7, 11/15)", "eqs. 4.8, 4.34", "(13/7, 11/15)",
+           "ξ1 = 13/7 > 1 is refused; the labels are swapped", "misprint, relabelled",
+           evidence=refusal is not None)
 
 # %% [markdown]
 # **Settling-time bounds.** With $V = s^2/2$ and $\mu = 1$, (4.12) is
@@ -86,8 +81,7 @@ claim("ξ1 ∈ (0,1), ξ2 > 1 with (ξ1, ξ2) = (13/7, 11/15)", "eqs. 4.8, 4.34"
 # property the thesis claims but does not evaluate.
 
 # %%
-T_reach = tsm.reaching_time_bound()
-T_slide = tsm.sliding_time()
+T_reach, T_slide = tsm.reaching_time_bound(), tsm.sliding_time()
 print(f"Polyakov bound on the reaching phase: {T_reach:.3f} s; exact time from s0 = 1.2: "
       f"{tsm.reaching_time(1.2):.3f} s")
 print(f"sliding phase: from |e1| = 1 {tsm.sliding_time(1.0):.2f} s, "
@@ -111,14 +105,13 @@ assert tsm.reaching_time(1.2) < T_reach < 2.0 and np.isfinite(T_slide)
 # output matrix is $C = [2\ 3] = E^\top P$.
 
 # %%
-do = ex.disturbance_observer()
-eig_do = np.sort(np.linalg.eigvals(do.error_matrix).real)
+eig_do = np.sort(np.linalg.eigvals(ex.disturbance_observer().error_matrix).real)
 eig_fo = np.linalg.eigvals(ex.A - ex.L @ ex.C)
 print("A_o - K D eigenvalues:", eig_do.round(4), f"(slowest time constant {-1 / eig_do[-1]:.1f} s)")
 print("A - L C eigenvalues:", np.sort(eig_fo.real).round(4))
-assert eig_do.max() < 0 and eig_fo.real.max() < 0
-claim("disturbance observer converges", "eqs. 4.13–4.15, 4.36", "stated",
-      f"A_o − KD Hurwitz, eigenvalues {eig_do[0]:.3f}, {eig_do[1]:.4f}", "holds, slowly")
+claims.add("disturbance observer converges", "eqs. 4.13–4.15, 4.36", "stated",
+           f"A_o − KD Hurwitz, eigenvalues {eig_do[0]:.3f}, {eig_do[1]:.4f}", "holds, slowly",
+           evidence=eig_do.max() < 0 and eig_fo.real.max() < 0)
 
 # %% [markdown]
 # ## 3. Assumption 1 and the inequality (4.22), checked
@@ -130,19 +123,17 @@ claim("disturbance observer converges", "eqs. 4.13–4.15, 4.36", "stated",
 P_thesis = np.array([[1.0, 2.0], [2.0, 3.0]])
 c_thesis = 2.0   # the printed "2I" = (δf² + δu²δg²)/2
 M = sdp.observer_matrix(P_thesis, ex.L, ex.A, ex.E, ex.C, c_thesis)
-chk = sdp.verify(P_thesis, ex.E, ex.C, L=ex.L, A=ex.A, c=c_thesis)
-eig_M = np.sort(np.linalg.eigvals(M).real)
-eig_P = np.linalg.eigvalsh(P_thesis)
-print("eig M =", eig_M.round(4), " eig P =", eig_P.round(4),
-      f" |PE - C^T| = {chk['residual_PE_C']}")
-assert np.allclose(eig_M, [-3.3133, -0.2867], atol=5e-5)
-assert eig_P.min() < 0 and chk["residual_PE_C"] == 0
-claim("eigenvalues of the (4.22) matrix", "p. 73", "−3.3133, −0.2867",
-      f"{eig_M[0]:.4f}, {eig_M[1]:.4f} (with C = [2 3], A as printed)", "holds (arithmetic)")
-claim("P = [[1, 2], [2, 3]] is positive definite", "eqs. 4.17, 4.37", "assumed",
-      f"eigenvalues {eig_P[0]:.4f}, {eig_P[1]:.4f}; det = {np.linalg.det(P_thesis):.0f}",
-      "does not hold")
-claim("P E = Cᵀ", "eq. 4.17", "assumed", "holds exactly for C = [2 3] (the C of 4.38)", "holds")
+eig_M, eig_P = np.sort(np.linalg.eigvals(M).real), np.linalg.eigvalsh(P_thesis)
+residual = sdp.verify(P_thesis, ex.E, ex.C)["residual_PE_C"]
+print("eig M =", eig_M.round(4), " eig P =", eig_P.round(4), f" |PE - C^T| = {residual}")
+claims.add("eigenvalues of the (4.22) matrix", "p. 73", "−3.3133, −0.2867",
+           f"{eig_M[0]:.4f}, {eig_M[1]:.4f} (with C = [2 3], A as printed)", "holds (arithmetic)",
+           evidence=np.allclose(eig_M, [-3.3133, -0.2867], atol=5e-5))
+claims.add("P = [[1, 2], [2, 3]] is positive definite", "eqs. 4.17, 4.37", "assumed",
+           f"eigenvalues {eig_P[0]:.4f}, {eig_P[1]:.4f}; det = {np.linalg.det(P_thesis):.0f}",
+           "does not hold", evidence=eig_P.min() < 0)
+claims.add("P E = Cᵀ", "eq. 4.17", "assumed", "holds exactly for C = [2 3] (the C of 4.38)",
+           "holds", evidence=residual == 0)
 
 # %% [markdown]
 # Two further problems. First, the **sign**: (4.19) bounds $\dot V \le -\tilde e^\top M\tilde e$,
@@ -165,6 +156,7 @@ try:
 except sdp.InfeasibleProgramError as err:
     print("position sensor C = [1 0]:", err)
     status_pos = err.status
+assert status_pos == "infeasible"
 best2 = sdp.observer_design(ex.A, ex.E, ex.C, c_thesis, require_positive=False)
 best2_L = sdp.observer_design(ex.A, ex.E, ex.C, c_thesis, L=ex.L, require_positive=False)
 cmax = sdp.max_certified_c(ex.A, ex.E, ex.C)
@@ -179,14 +171,23 @@ for cert in (a1, cmax, cmax_L):   # numpy re-verification
     v = sdp.verify(cert.P, ex.E, ex.C, L=cert.L, A=ex.A, c=cert.c)
     assert v["min_eig_P"] > 0 and v["residual_PE_C"] < 1e-7
     assert cert.L is None or v["min_eig_M"] > 0
-assert status_pos == "infeasible" and best2.margin < 0 and best2_L.margin < 0
-assert cmax.c < c_thesis and cmax_L.c <= cmax.c + 1e-6
-claim("(4.22) can be met at the printed c = 2", "p. 73", "yes (eigenvalues < 0)",
-      f"no: best min eig sym(M) = {best2.margin:.3f} over all P ≻ 0, L", "does not hold")
-claim("sign of the condition", "eq. 4.22", "M ≺ 0", "the proof needs sym(M) ≻ 0",
-      "sign slip")
-claim("range of δ bounds certified", "eq. 4.22", "c = 2", f"c ≤ {cmax.c:.4f} (|Θu| ≤ "
-      f"{du_max:.2f} with δg = 0.5); {cmax_L.c:.4f} with the printed L", "much narrower")
+
+# %% [markdown]
+# No $P \succ 0$ and no gain reaches a positive margin at the printed $c = 2$, whether $L$ is
+# designed or the printed one. The largest level that can be certified is an order of magnitude
+# smaller; with $\delta_g = 0.5$ (the Lipschitz constant of $g$) and $\delta_f = 0$ it bounds
+# the fault-weighted input $|\Theta u|$ by the value printed above, and every certificate passes
+# the numpy re-check.
+
+# %%
+claims.add("(4.22) can be met at the printed c = 2", "p. 73", "yes (eigenvalues < 0)",
+           f"no: best min eig sym(M) = {best2.margin:.3f} over all P ≻ 0, L", "does not hold",
+           evidence=best2.margin < 0 and best2_L.margin < 0)
+claims.add("sign of the condition", "eq. 4.22", "M ≺ 0", "the proof needs sym(M) ≻ 0",
+           "sign slip")
+claims.add("range of δ bounds certified", "eq. 4.22", "c = 2", f"c ≤ {cmax.c:.4f} (|Θu| ≤ "
+           f"{du_max:.2f} with δg = 0.5); {cmax_L.c:.4f} with the printed L", "much narrower",
+           evidence=cmax.c < c_thesis and cmax_L.c <= cmax.c + 1e-6)
 
 # %% [markdown]
 # ## 4. The example of Sec. 4.5 reproduced
@@ -199,38 +200,14 @@ claim("range of δ bounds certified", "eq. 4.22", "c = 2", f"c ≤ {cmax.c:.4f} 
 # below). The loop is integrated in continuous time by `solve_ivp` (LSODA), separately on
 # $[0,40]$ and $[40,80]$ so that the steps of reference and fault are never integrated across;
 # the vector field is continuous (the guard and all powers are), only Hölder at $e_2=0$, $s=0$.
+#
+# Four runs are integrated: the fault-tolerant loop with the printed $L$ and with the SDP's $L$
+# of the largest certified $c$, and two ablations, without the disturbance observer
+# ($\hat\Delta_d = 0$) and without the compensation ($u = u^*$).
 
 # %%
-runs = simulate_example(ex, [Variant("FTC (printed L)")], sample_time=None, rtol=1e-6, atol=1e-7)
-runs |= simulate_example(ex, [Variant("FTC (SDP L)", L=tuple(cmax.L.ravel()))],
-                         sample_time=None, rtol=1e-6, atol=1e-7)
-runs |= simulate_example(ex, [Variant("no disturbance observer", use_do=False),
-                              Variant("no fault compensation", compensate=False)],
-                         sample_time=None, rtol=1e-6, atol=1e-7)
-r = runs["FTC (printed L)"]
-
-fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
-ax = axes[0, 0]
-ax.plot(r.t, r.x[:, 0], label="$x_1$")
-ax.plot(r.t, r.x_hat[:, 0], "--", label="$x_1$ estimate")
-ax.plot(r.t, r.reference, ":", label="$r$")
-ax.set(title="Fig. 4.2 of the thesis, reproduced: $x_1$ and estimate", ylabel="m")
-ax = axes[0, 1]
-ax.plot(r.t, r.x[:, 1], label="$x_2$")
-ax.plot(r.t, r.x_hat[:, 1], "--", label="$x_2$ estimate")
-ax.set(title="Fig. 4.3 reproduced: $x_2$ and estimate", ylabel="m/s", ylim=(-0.3, 1.2))
-ax = axes[1, 0]
-ax.plot(r.t, r.theta, label=r"$\Theta$")
-ax.plot(r.t, r.theta_hat, "--", label=r"$\hat\Theta$")
-ax.set(title="Fig. 4.4 reproduced: fault matrix and estimate", xlabel="time (s)")
-ax = axes[1, 1]
-ax.plot(r.t, r.d, label=r"$\Delta_d$")
-ax.plot(r.t, r.d_hat, "--", label=r"$\hat\Delta_d$")
-ax.set(title="Fig. 4.5 reproduced: disturbance and estimate", xlabel="time (s)")
-for a in axes.flat:
-    a.legend(fontsize=8)
-plt.tight_layout()
-plt.show()
+runs = study.example_runs(ex, sdp_L=cmax.L)
+fig = figures.figures_4_2_to_4_5(runs["FTC (printed L)"])
 
 # %% [markdown]
 # Figs. 4.2, 4.3 and 4.5 come back in shape: both reference levels are tracked, the state
@@ -239,39 +216,27 @@ plt.show()
 # still about 0.2 above the true value 1 at 40 s; it ends near 1.2 largely because the true value
 # moved up to meet it. Section 5 shows why (the disturbance observer competes for the same
 # signal). The numbers, with the ablations:
+#
+# Per run: the largest tracking error $|x_1 - r|$ late in each half, the fault-estimate error at
+# the end of each half (true $\Theta$ = 1, then 1.2), the largest disturbance-estimate error in
+# the last ten seconds, the largest input, and the total variation $\sum|u_{k+1}-u_k|$ of the
+# input over a steady window of each half (the chattering measure of Sec. 5).
 
 # %%
-def summary(run):
-    late = run.t > 70
-    return {"track 30–40 s": run.tracking_error(30, 39.99),
-            "track 70–80 s": run.tracking_error(70, 80),
-            "|θ̂−Θ| at 40 s": abs(np.interp(39.99, run.t, run.theta_hat) - 1.0),
-            "|θ̂−Θ| at 80 s": abs(run.theta_hat[-1] - 1.2),
-            "max |Δd−Δd̂| 70–80 s": float(np.abs(run.d - run.d_hat)[late].max()),
-            "max |u|": float(np.abs(run.u).max()),
-            "TV(u) 20–40 s": run.total_variation(20, 39.99),
-            "TV(u) 60–80 s": run.total_variation(60, 80)}
-
-
-table = {k: summary(v) for k, v in runs.items()}
-cols = list(next(iter(table.values())))
-head = " | ".join(c.replace("|", "\\|") for c in cols)
-display(Markdown(f"| run | {head} |\n|---|" + "---|" * len(cols) + "\n"
-                 + "\n".join(f"| {k} | " + " | ".join(f"{v[c]:.3g}" for c in cols) + " |"
-                             for k, v in table.items())))
+table = {name: study.run_summary(run) for name, run in runs.items()}
+show_table(table, index="run")
 S = table["FTC (printed L)"]
-assert S["track 30–40 s"] < 1e-3 and S["track 70–80 s"] < 1e-3
-assert S["max |Δd−Δd̂| 70–80 s"] < 0.1
 assert max(v.floored for v in runs.values()) == 0
 worst = max(S["track 30–40 s"], S["track 70–80 s"])
-claim("x1 tracks 1 then 2", "Fig. 4.2", "tracked", f"error ≤ {worst:.1e} m late in each half",
-      "holds")
-assert S["|θ̂−Θ| at 40 s"] > 0.1
-claim("fault estimate converges to Θ in each half", "Fig. 4.4", "converges",
-      f"|θ̂ − 1| = {S['|θ̂−Θ| at 40 s']:.3f} at 40 s; |θ̂ − 1.2| = {S['|θ̂−Θ| at 80 s']:.3f} at "
-      "80 s, the truth having moved to the estimate", "not reproduced (first half)")
-claim("disturbance observed accurately", "Fig. 4.5", "accurate",
-      f"max error {S['max |Δd−Δd̂| 70–80 s']:.3f} over 70–80 s", "holds")
+claims.add("x1 tracks 1 then 2", "Fig. 4.2", "tracked",
+           f"error ≤ {worst:.1e} m late in each half", "holds", evidence=worst < 1e-3)
+claims.add("fault estimate converges to Θ in each half", "Fig. 4.4", "converges",
+           f"|θ̂ − 1| = {S['|θ̂−Θ| at 40 s']:.3f} at 40 s; |θ̂ − 1.2| = "
+           f"{S['|θ̂−Θ| at 80 s']:.3f} at 80 s, the truth having moved to the estimate",
+           "not reproduced (first half)", evidence=S["|θ̂−Θ| at 40 s"] > 0.1)
+claims.add("disturbance observed accurately", "Fig. 4.5", "accurate",
+           f"max error {S['max |Δd−Δd̂| 70–80 s']:.3f} over 70–80 s", "holds",
+           evidence=S["max |Δd−Δd̂| 70–80 s"] < 0.1)
 
 # %% [markdown]
 # **The SDP's design in simulation.** Replacing the printed $L$ by the SDP's $L$ (the printed
@@ -304,19 +269,12 @@ assert peak > du_max
 # observer's slow mode ($-0.088$), while the update law alone converges quickly:
 
 # %%
-quiet = dataclasses.replace(ex, zeta0=(0.0, 0.0), theta=(1.2, 1.2), reference=(1.0, 1.0),
-                            theta_hat0=1.0)
-q = simulate_example(quiet, [Variant("with DO"), Variant("without DO", use_do=False)],
-                     sample_time=None, rtol=1e-6, atol=1e-7)
-for k, v in q.items():
-    print(f"constant fault 1.2, no disturbance, {k}: |θ̂ − 1.2| at 40 s = "
-          f"{abs(np.interp(40, v.t, v.theta_hat) - 1.2):.4f}, phantom |Δd̂| at 40 s = "
-          f"{abs(np.interp(40, v.t, v.d_hat)):.3f}")
-err_do = abs(np.interp(40, q["with DO"].t, q["with DO"].theta_hat) - 1.2)
-err_nodo = abs(np.interp(40, q["without DO"].t, q["without DO"].theta_hat) - 1.2)
+quiet = study.constant_fault(ex, theta=1.2, t=40.0)
+show_table(quiet, index="constant fault 1.2, no disturbance", fmt=".4f")
+err_do, err_nodo = (quiet[k]["|θ̂ − 1.2| at 40 s"] for k in ("with DO", "without DO"))
 assert err_nodo < 1e-3 < 0.1 < err_do
 assert table["no disturbance observer"]["|θ̂−Θ| at 80 s"] > 5 * S["|θ̂−Θ| at 80 s"]
-assert (table["no fault compensation"]["track 70–80 s"] > 10 * S["track 70–80 s"])
+assert table["no fault compensation"]["track 70–80 s"] > 10 * S["track 70–80 s"]
 
 # %% [markdown]
 # **Chattering.** In continuous time the control is continuous, so there is nothing to chatter;
@@ -331,26 +289,17 @@ assert (table["no fault compensation"]["track 70–80 s"] > 10 * S["track 70–8
 # hold the guard's large initial input, which the adaptive law integrates.
 
 # %%
-chat = {}
-for h in (0.01, 0.02):
-    rr = simulate_example(ex, [Variant("with DO"), Variant("without DO", use_do=False)],
-                          sample_time=h)
-    for k, v in rr.items():
-        chat[(h, k)] = (v.total_variation(20, 39.99), v.total_variation(60, 80),
-                        float(np.abs(v.x[:, 0] - v.reference)[v.t > 70].max()),
-                        abs(float(np.interp(39.99, v.t, v.theta_hat)) - 1.0))
-display(Markdown("| sampling | observer | TV(u) 20–40 s | TV(u) 60–80 s | max \\|x1 − r\\| "
-                 "70–80 s | \\|θ̂ − 1\\| at 40 s |\n|---|---|---|---|---|---|\n" + "\n".join(
-                     f"| {1 / h:.0f} Hz | {k} | {a:.3g} | {b:.3g} | {c:.3g} | {d:.3g} |"
-                     for (h, k), (a, b, c, d) in chat.items())))
+chat = study.chattering(ex, sample_times=(0.01, 0.02))
+show_table(list(chat.values()))
 tv_cont = (S["TV(u) 20–40 s"], S["TV(u) 60–80 s"])
 print(f"continuous-time TV for comparison: {tv_cont[0]:.3g}, {tv_cont[1]:.3g}")
-assert chat[(0.02, "without DO")][1] > 10 * chat[(0.02, "with DO")][1]
-assert chat[(0.02, "without DO")][2] > 1.0 > 1e-3 > chat[(0.02, "with DO")][2]
-assert chat[(0.01, "with DO")][1] > 10 * tv_cont[1]
-claim("the disturbance observer reduces chattering", "Sec. 4.4", "qualitative",
-      f"at 50 Hz TV(u) over 60–80 s: {chat[(0.02, 'with DO')][1]:.3g} with, "
-      f"{chat[(0.02, 'without DO')][1]:.3g} without", "holds")
+with_50, without_50 = chat[(0.02, "with DO")], chat[(0.02, "without DO")]
+assert without_50["max |x1 − r| 70–80 s"] > 1.0 > 1e-3 > with_50["max |x1 − r| 70–80 s"]
+assert chat[(0.01, "with DO")]["TV(u) 60–80 s"] > 10 * tv_cont[1]
+tv_with, tv_without = with_50["TV(u) 60–80 s"], without_50["TV(u) 60–80 s"]
+claims.add("the disturbance observer reduces chattering", "Sec. 4.4", "qualitative",
+           f"at 50 Hz TV(u) over 60–80 s: {tv_with:.3g} with, {tv_without:.3g} without",
+           "holds", evidence=tv_without > 10 * tv_with)
 
 # %% [markdown]
 # ## 6. Settling times: Polyakov's bound against the simulation
@@ -360,28 +309,29 @@ claim("the disturbance observer reduces chattering", "Sec. 4.4", "qualitative",
 # which $|e_1| < 10^{-3}$ with the reaching bound plus the sliding time from $|e_1| = 1$.
 
 # %%
-nominal = dataclasses.replace(ex, zeta0=(0.0, 0.0), theta_hat0=1.0, x_hat0=(0.0, 0.0),
-                              theta=(1.0, 1.0))
-nr = simulate_example(nominal, [Variant("nominal")], sample_time=None, rtol=1e-6,
-                      atol=1e-7)["nominal"]
-rows = []
-for a, b in ((0.0, 40.0), (40.0, 80.0)):
-    m = (nr.t >= a) & (nr.t < b)
-    t_s = nr.t[m][np.argmax(np.abs(nr.s[m]) < 1e-6)] - a
-    t_e = nr.t[m][np.argmax(np.abs(nr.x[m, 0] - nr.reference[m]) < 1e-3)] - a
-    rows.append((a, t_s, t_e))
-    print(f"step at {a:.0f} s: |s| < 1e-6 after {t_s:.3f} s (bound {T_reach:.3f} s); |e1| < 1e-3 "
-          f"after {t_e:.1f} s (bound {T_reach + tsm.sliding_time(1.0):.1f} s)")
-    assert t_s <= T_reach and t_e <= T_reach + tsm.sliding_time(1.0)
-claim("fixed-time convergence (Lemma 1)", "Sec. 4.2", "T bounded, not evaluated",
-      f"reaching ≤ {T_reach:.2f} s (sim. {rows[0][1]:.2f} s); to |e1|<1e-3 ≤ "
-      f"{T_reach + tsm.sliding_time(1.0):.1f} s (sim. {rows[0][2]:.1f} s)", "holds (nominal)")
+bound_e = T_reach + tsm.sliding_time(1.0)
+settling = study.settling_times(study.nominal_run(ex))
+show_table({f"step at {a:.0f} s": [t_s, T_reach, t_e, bound_e]
+            for a, (t_s, t_e) in settling.items()},
+           ["|s| < 1e-6 after (s)", "reaching bound (s)", "|e1| < 1e-3 after (s)",
+            "reaching + sliding bound (s)"],
+           index="reference step", fmt=".3f")
+assert all(t_s <= T_reach and t_e <= bound_e for t_s, t_e in settling.values())
+t_s0, t_e0 = settling[0.0]
+claims.add("fixed-time convergence (Lemma 1)", "Sec. 4.2", "T bounded, not evaluated",
+           f"reaching ≤ {T_reach:.2f} s (sim. {t_s0:.2f} s); to |e1|<1e-3 ≤ {bound_e:.1f} s "
+           f"(sim. {t_e0:.1f} s)", "holds (nominal)")
+
+# %% [markdown]
+# Both bounds hold after each step. The reaching bound is loose, since it holds from any
+# initial $s$, however large, while this loop starts from $|s_0| = 1.2$; most of the time to
+# settle is spent sliding, where $e_1$ decays along $s = 0$.
 
 # %% [markdown]
 # ## Claims checked
 
 # %%
-display(Markdown(claims.markdown()))
+claims.show()
 assert len(claims) >= 12
 
 # %% [markdown]

@@ -40,40 +40,42 @@
 # nonlinear plant, and compares online learning with the best feed-forward the CMAC can hold,
 # computed as a convex program.
 
+# The code below is short on purpose: the loop, the measures and the figures are library code
+# in `ftcbook.learning` (`feedback_error_learning`, `study`, `yardsticks`, `figures`), tested on
+# values in `tests/`, and the chapter calls them.
+
 # %%
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Markdown, display
 
 from ftcbook.arm.parameters import irb120_point_mass
 from ftcbook.book.claims import ClaimsTable
+from ftcbook.book.tables import show_table
 from ftcbook.learning import feedback_error_learning as fel
+from ftcbook.learning import figures, study, yardsticks
 from ftcbook.learning.cmac import CMAC
 
 claims = ClaimsTable("thesis")
-claim = claims.add
 
 # %% [markdown]
 # ## 1. The CMAC
 #
-# `ftcbook.learning.cmac.CMAC` is Albus's design: each input axis is quantised into a number of levels,
-# there are $n_a$ tilings whose tiles span $n_a$ levels, and tiling $j$ is shifted by $j$ levels.
+# `ftcbook.learning.cmac.CMAC` is Albus's design: each input axis is quantised into a number of
+# levels, there are $n_a$ tilings whose tiles span $n_a$ levels, and tiling $j$ is shifted by $j$
+# levels.
 # An input switches on one tile per tiling and the output is the sum of those $n_a$ weights, so
 # $d x_a/dw$ in eq. (4.7) is the 0/1 indicator of the active tiles. Optional hashing folds the
 # tiles of a many-input CMAC into a fixed-size table. The tests check it against a brute-force
 # table look-up in one, two and three dimensions. The key property for FBE is that
 # generalisation is *local*: a change at one input reaches only inputs fewer than $n_a$ levels
-# away, with a triangular weighting.
+# away, with a triangular weighting. One unit step of eq. (4.7) at $u = 0.5$, on a CMAC of 60
+# levels over $[0, 1]$ with $n_a = 6$, shows it:
 
 # %%
-demo = CMAC(0.0, 1.0, 60, 6)
-demo.update(0.5, 1.0)  # one unit step of eq. (4.7) at u = 0.5
-u_grid = np.linspace(0, 1, 601)
-response = demo.predict(u_grid)
-reach = u_grid[response > 0]
-print(f"one update at u = 0.5 changes the output on [{reach.min():.3f}, {reach.max():.3f}] only;"
-      f" peak change {response.max():.0f} = n_a")
-assert response.max() == 6 and reach.max() - reach.min() < 2 * 6 / 60
+lo, hi, peak = study.update_reach(CMAC(0.0, 1.0, 60, 6), 0.5)
+print(f"one update at u = 0.5 changes the output on [{lo:.3f}, {hi:.3f}] only; peak change "
+      f"{peak:.0f} = n_a")
+assert peak == 6 and hi - lo < 2 * 6 / 60
 
 # %% [markdown]
 # ## 2. The printed parameters, and what the OCR lost
@@ -112,104 +114,52 @@ assert response.max() == 6 and reach.max() - reach.min() < 2 * 6 / 60
 # $y(0) = y_d(0) + (0.5, 0)$ for the mismatched cases. Training follows eq. (4.7) discretised by
 # Euler: after each step every active weight moves by $h\,\alpha\,x_q$ (and by $-h\,\beta\,x_a$
 # with output limiting).
+#
+# `study.Setup` holds these readings; the five cases below (a matched start, a wrong start, a
+# step, and the step with a wrong start under two limiting rates) each train for 400 passes,
+# keeping the passes the figures show. Their learning curves are in Sec. 6.
 
 # %%
-H, T_END, PERIOD = 0.01, 10.0, 10.0
-LEVELS, N_A, ALPHA, K, BETA = 300, 6, 0.5, 0.5, 0.2
-T_STEP, JUMP, MISMATCH = 6.0, 0.5, np.array([0.5, 0.0])
-N = int(round(T_END / H))
-ref = fel.reference_from_positions(np.sin(2 * np.pi * H * np.arange(N + 2) / PERIOD), H)
-ref_step = ref.with_step(T_STEP, JUMP)
-t = H * np.arange(N + 1)
-
-
-def make(reference, beta=0.0, inputs="time", plant=None, kp=K, kv=K, alpha=ALPHA):
-    """A fresh FBE loop (untrained CMAC) with the chapter's parameters."""
-    if inputs == "time":
-        cmac = CMAC(0.0, reference.duration, LEVELS, N_A)
-    else:  # fig. 4.5a: a 3-input CMAC over (p_d, v_d, a_d), 60 levels per axis
-        x = reference.state_inputs()
-        span = x.max(0) - x.min(0)
-        cmac = CMAC(x.min(0) - 0.05 * span, x.max(0) + 0.05 * span, 60, N_A)
-    return fel.FBEController(plant or fel.unit_mass(), reference, cmac, kp, kv, alpha,
-                             limit_rate=beta, inputs=inputs)
-
-
-N_ITER = 400
-SNAPS = (1, 3, 6, 7, 8, 30, 50, 70, N_ITER)
-cases = {
-    "y(0) = y_d(0)": (make(ref), None),
-    "starting mismatch": (make(ref), ref.y[0] + MISMATCH),
-    "reference step": (make(ref_step), None),
-    "step + mismatch, limiting β = 0.2": (make(ref_step, BETA), ref.y[0] + MISMATCH),
-    "step + mismatch, limiting β = 0.02": (make(ref_step, 0.02), ref.y[0] + MISMATCH),
-}
+setup = study.Setup()
+ref, ref_step = setup.reference(), setup.step_reference()
+N_ITER, SNAPS = 400, (1, 3, 6, 7, 8, 30, 50, 70, 400)
+cases = setup.cases()
 curves = {name: ctl.learn(N_ITER, y0=y0, snapshots=SNAPS) for name, (ctl, y0) in cases.items()}
-for name, c in curves.items():
-    print(f"{name:36s} status {c.status}, RMS error after 1/8/50/{N_ITER} passes "
-          f"{c.rms_error[0]:.3f}/{c.rms_error[7]:.3f}/{c.rms_error[49]:.3f}/{c.rms_error[-1]:.3f}"
-          f", peak |x_a| {c.peak_xa[-1]:.2f}")
 assert all(c.status == "completed" for c in curves.values())
-
-
-def show(ax_p, ax_v, result, reference, label):
-    """Position and velocity of one pass against the reference (dashed)."""
-    ax_p.plot(t, reference.y[:, 0], "k--", lw=1)
-    ax_v.plot(t, reference.y[:, 1], "k--", lw=1)
-    ax_p.plot(t, result.y[:, 0], label=label)
-    ax_v.plot(t, result.y[:, 1], label=label)
-
+print(f"{len(curves)} cases, {N_ITER} passes each, none diverged: " + "; ".join(curves))
 
 # %% [markdown]
 # ## 3. Convergence from a matched start (figs 4.6 and 4.7)
 #
 # With $y(0) = y_d(0)$ the loop is nearly converged after 8 passes, with some velocity error
-# left, and after 3 passes only the first part of the trajectory is tracked. The table below
-# gives, pass by pass, the largest position error in each two-second stretch.
+# left, and after 3 passes only the first part of the trajectory is tracked.
 
 # %%
 match = curves["y(0) = y_d(0)"]
-fig, axes = plt.subplots(2, 2, figsize=(11, 5.5), sharex=True)
-for col, it in enumerate((8, 3)):
-    show(axes[0, col], axes[1, col], match.snapshots[it], ref, f"{it} passes")
-    axes[0, col].set_title(f"Fig. 4.{6 + col} of the thesis, reproduced ({it} passes)")
-axes[0, 0].set_ylabel("position $p$")
-axes[1, 0].set_ylabel("velocity $v$")
-for ax in axes[1]:
-    ax.set_xlabel("t (s)")
-fig.tight_layout()
+figures.matched_start(match, ref, passes=(8, 3))
 plt.show()
 
+# %% [markdown]
+# The table gives, for each of the first 8 passes of a fresh loop, the largest position error
+# in each two-second stretch, and the *front*: the first time the position error exceeds 0.05.
+# If the early part of the trajectory is learned first, the first stretch is the best in every
+# pass and the front moves later pass after pass.
 
-# "Front": the first time the position error exceeds 0.05, for each of the first passes.
-def front(result, reference, tol=0.05):
-    bad = np.nonzero(np.abs(result.y[:, 0] - reference.y[:, 0]) > tol)[0]
-    return reference.duration if bad.size == 0 else bad[0] * reference.h
-
-
-probe = make(ref)
-passes = [probe.run_pass() for _ in range(8)]
-fronts = [front(r, ref) for r in passes]
-# largest position error in each 2-s window of the trajectory, for passes 1-8
-windows = np.array([[np.abs(r.y[(t >= a) & (t < a + 2), 0] - ref.y[(t >= a) & (t < a + 2), 0])
-                     .max() for a in range(0, 10, 2)] for r in passes])
-head = "| pass | " + " | ".join(f"max error, {a}–{a + 2} s" for a in range(0, 10, 2)) + " |"
-body = [f"| {i + 1} | " + " | ".join(f"{e:.3f}" for e in row) + " |"
-        for i, row in enumerate(windows)]
-display(Markdown("\n".join([head, "|---" * 6 + "|", *body])))
-print("time at which |p - p_d| first exceeds 0.05, passes 1-8:", np.round(fronts, 2))
+# %%
+passes = study.first_passes(setup.controller(ref), 8)
+windows = study.window_errors(passes, ref, width=2.0)  # (pass, stretch)
+fronts = [study.error_front(r, ref, tol=0.05) for r in passes]
+show_table(study.front_rows(windows, fronts, width=2.0, tol=0.05), index="pass", fmt=".3f")
 ratio8 = match.rms_error[7] / match.rms_error[0]
-print(f"RMS error after 8 passes is {ratio8:.1%} of the first pass's")
-assert ratio8 < 0.15
-assert np.all(windows[:, 0] < windows[:, 1:].min(axis=1))  # the first 2 s always best
-assert np.all(np.diff(fronts[:7]) > 0) and fronts[-1] > 2 * fronts[0]
+claims.add("Converges with y(0) = y_d(0), mostly after 8 passes", "Sec. 4.9, fig. 4.6",
+           "almost converged after 8", f"RMS error {ratio8:.0%} of pass 1's after 8 passes",
+           "confirmed", evidence=ratio8 < 0.15)
 early, late = windows[2, 0], windows[2, 1:].max()
-claim("Converges with y(0) = y_d(0), mostly after 8 passes", "Sec. 4.9, fig. 4.6",
-      "almost converged after 8", f"RMS error {ratio8:.0%} of pass 1's after 8 passes", "confirmed")
-claim("Earlier times converge before later times", "Sec. 4.7, fig. 4.7",
-      "qualitative", f"error front moves {fronts[0]:.2f} → {fronts[-1]:.2f} s over 8 passes; "
-      f"first 2 s best in every pass (pass 3: max error {early:.3f} vs {late:.3f} later)",
-      "confirmed")
+claims.add("Earlier times converge before later times", "Sec. 4.7, fig. 4.7", "qualitative",
+           f"error front moves {fronts[0]:.2f} → {fronts[-1]:.2f} s over 8 passes; first 2 s "
+           f"best in every pass (pass 3: max error {early:.3f} vs {late:.3f} later)",
+           "confirmed", evidence=np.all(windows[:, 0] < windows[:, 1:].min(axis=1))
+           and np.all(np.diff(fronts[:7]) > 0) and fronts[-1] > 2 * fronts[0])
 
 # %% [markdown]
 # ## 4. Over-training at mismatch points (figs 4.8–4.10)
@@ -218,67 +168,47 @@ claim("Earlier times converge before later times", "Sec. 4.7, fig. 4.7",
 
 # %%
 mis, stp = curves["starting mismatch"], curves["reference step"]
-fig, axes = plt.subplots(2, 3, figsize=(14, 5.5), sharex=True)
-show(axes[0, 0], axes[1, 0], mis.snapshots[30], ref, "30 passes")
-show(axes[0, 0], axes[1, 0], mis.snapshots[N_ITER], ref, f"{N_ITER} passes")
-axes[0, 0].set_title("Fig. 4.8 of the thesis, reproduced (30 and 400 passes)")
-axes[0, 0].legend(fontsize=8)
-show(axes[0, 1], axes[1, 1], stp.snapshots[30], ref_step, "30 passes")
-axes[0, 1].set_title("Fig. 4.9 of the thesis, reproduced (30 passes)")
-show(axes[0, 2], axes[1, 2], stp.snapshots[70], ref_step, "70 passes")
-axes[0, 2].set_title("Fig. 4.10 of the thesis, reproduced (70 passes)")
-axes[0, 0].set_ylabel("position $p$")
-axes[1, 0].set_ylabel("velocity $v$")
-for ax in axes[1]:
-    ax.set_xlabel("t (s)")
-fig.tight_layout()
+figures.mismatch_points(mis, stp, ref, ref_step, N_ITER)
 plt.show()
 
-near = (t >= T_STEP) & (t < T_STEP + 1.0)  # the second after the step
-after = t >= T_STEP + 0.5  # after the step's own transient
+# %% [markdown]
+# The table measures what the figures show, at five of the stored passes: in the step case the
+# velocity error and the feed-forward once the step's own half-second transient is over, and
+# the feed-forward around the step; in the mismatch case the feed-forward at the start and late
+# in the pass.
 
+# %%
+ot = study.overtraining(mis, stp, ref, ref_step, setup.t_step, passes=(6, 7, 30, 70, N_ITER))
+show_table(ot.rows(), index="measure, after … passes", fmt=".3f")
+assert ot.step_velocity[7] < ot.step_velocity[6]  # Sec. 2: learning is not over at pass 7
 
-def vel_rms(result, reference, mask):
-    return float(np.sqrt(np.mean((result.y[mask, 1] - reference.y[mask, 1]) ** 2)))
+# %% [markdown]
+# Right after the step, 30 passes in, the velocity error is many times what it is before the
+# step, and the position takes more than a second to come back within 0.1 of $p_d$:
 
-
-def xa_after(result):
-    return float(np.abs(result.x_a[after[:-1]]).max())
-
-
-k_step = int(round(T_STEP / H))
-e_after = np.abs(stp.snapshots[30].y[k_step:, 0] - ref_step.y[k_step:, 0])
-reacquire = np.argmax(e_after < 0.1) * H  # seconds until the error first drops below 0.1
-assert np.any(e_after < 0.1) and reacquire > 1.0
-v_near, v_before = (vel_rms(stp.snapshots[30], ref_step, m) for m in (near, t < T_STEP - 0.5))
-osc = {i: vel_rms(stp.snapshots[i], ref_step, after) for i in (6, 7, 30, 70, N_ITER)}
-xa_osc = {i: xa_after(stp.snapshots[i]) for i in (30, 70, N_ITER)}
-i_min = int(np.argmin(mis.rms_error))
-print(f"mismatch: RMS error least at pass {i_min + 1} ({mis.rms_error[i_min]:.3f}), "
-      f"{mis.rms_error[-1]:.3f} after {N_ITER}; peak |x_a| {mis.peak_xa[29]:.2f} → "
-      f"{mis.peak_xa[-1]:.2f}")
-print(f"step, 30 passes: velocity RMS error {v_near:.3f} in the second after the step, "
-      f"{v_before:.3f} before it; position back within 0.1 of p_d {reacquire:.2f} s after it")
-print("step: velocity RMS error for t > 6.5 s after 6/7/30/70/400 passes "
-      + "/".join(f"{v:.3f}" for v in osc.values()) + "; max |x_a| there "
-      + "/".join(f"{v:.2f}" for v in xa_osc.values()))
-assert mis.rms_error[-1] > 1.5 * mis.rms_error[i_min] and mis.peak_xa[-1] > 3 * mis.peak_xa[29]
-assert v_near > 5 * v_before and osc[70] > 1.2 * osc[30] and osc[7] < osc[6]
-assert xa_osc[N_ITER] > 2 * xa_osc[70] and xa_osc[70] > xa_osc[30]
-claim("With a starting mismatch the position oscillates and the oscillations grow with training",
-      "Sec. 4.10, fig. 4.8", "qualitative",
-      f"RMS error {mis.rms_error[i_min]:.3f} (pass {i_min + 1}) → {mis.rms_error[-1]:.3f} "
-      f"(pass {N_ITER})", "confirmed")
-claim("With a step the position mostly converges; the velocity oscillates near the step",
-      "fig. 4.9", "qualitative",
-      f"velocity RMS error {v_near:.3f} just after the step vs {v_before:.3f} before",
-      "confirmed")
-claim("Velocity oscillations after the step are larger after more passes", "fig. 4.10",
-      "qualitative", f"{osc[30]:.3f} → {osc[70]:.3f} (30 → 70 passes)", "confirmed")
-claim("The step case continues to diverge with further training", "Sec. 4.10", "qualitative",
-      f"x_a after the step {xa_osc[70]:.2f} → {xa_osc[N_ITER]:.2f} (70 → {N_ITER} passes), but "
-      f"the velocity error levels off ({osc[N_ITER]:.3f})",
-      "partly: the feed-forward diverges, the tracking error does not grow past pass 70")
+# %%
+snap = stp.snapshots[30]
+v_near = study.velocity_rms(snap, ref_step, setup.t_step, setup.t_step + 1.0)
+v_before = study.velocity_rms(snap, ref_step, 0.0, setup.t_step - 0.5)
+back = study.recovery_time(snap, ref_step, setup.t_step, tol=0.1)
+osc, xa_after, e, i_min = ot.step_velocity, ot.step_after, mis.rms_error, mis.rms_error.argmin()
+claims.add("With a starting mismatch the position oscillates and the oscillations grow with "
+           "training", "Sec. 4.10, fig. 4.8", "qualitative", f"RMS error {e[i_min]:.3f} (pass "
+           f"{i_min + 1}) → {e[-1]:.3f} (pass {N_ITER}); peak |x_a| {mis.peak_xa[29]:.2f} → "
+           f"{mis.peak_xa[-1]:.2f} (pass 30 → {N_ITER})", "confirmed",
+           evidence=e[-1] > 1.5 * e[i_min] and mis.peak_xa[-1] > 3 * mis.peak_xa[29])
+claims.add("With a step the position mostly converges; the velocity oscillates near the step",
+           "fig. 4.9", "qualitative", f"velocity RMS error {v_near:.3f} just after the step vs "
+           f"{v_before:.3f} before; p back within 0.1 of p_d {back:.2f} s after the step",
+           "confirmed", evidence=v_near > 5 * v_before and 1.0 < back < np.inf)
+claims.add("Velocity oscillations after the step are larger after more passes", "fig. 4.10",
+           "qualitative", f"{osc[30]:.3f} → {osc[70]:.3f} (30 → 70 passes)", "confirmed",
+           evidence=osc[70] > 1.2 * osc[30])
+claims.add("The step case continues to diverge with further training", "Sec. 4.10",
+           "qualitative", f"x_a after the step {xa_after[70]:.2f} → {xa_after[N_ITER]:.2f} (70 → "
+           f"{N_ITER} passes), but the velocity error levels off ({osc[N_ITER]:.3f})",
+           "partly: the feed-forward diverges, the tracking error does not grow past pass 70",
+           evidence=xa_after[N_ITER] > 2 * xa_after[70] and xa_after[70] > xa_after[30])
 
 # %% [markdown]
 # With the weak printed gains the position needs a few seconds to climb onto the raised
@@ -288,89 +218,48 @@ claim("The step case continues to diverge with further training", "Sec. 4.10", "
 # The mechanism is the one the thesis describes: at a mismatch point $x_q$ keeps its sign pass
 # after pass, so $x_a$ there integrates it. The feed-forward that builds up at the start and at
 # the step is plotted below: it grows pass after pass, and in the mismatch case the oscillation
-# it starts spreads along the whole trajectory, growing as it goes.
+# it starts spreads along the whole trajectory, growing as it goes (the last two rows of the
+# table above).
 
 # %%
-fig, axes = plt.subplots(1, 2, figsize=(12, 3.2), sharey=False)
-for it in (30, 70, N_ITER):
-    axes[0].plot(t[:-1], mis.snapshots[it].x_a, label=f"{it} passes")
-    axes[1].plot(t[:-1], stp.snapshots[it].x_a, label=f"{it} passes")
-axes[0].set_title("$x_a$, starting mismatch")
-axes[1].set_title("$x_a$, reference step at t = 6 s")
-for ax in axes:
-    ax.set_xlabel("t (s)")
-    ax.legend(fontsize=8)
-fig.tight_layout()
+figures.feedforward_growth(mis, stp, ref, setup.t_step, passes=(30, 70, N_ITER))
 plt.show()
-tt = t[:-1]
-start_xa = {i: float(np.abs(mis.snapshots[i].x_a[tt < 0.5]).max()) for i in (30, 70, N_ITER)}
-late_xa = {i: float(np.abs(mis.snapshots[i].x_a[tt >= 8]).max()) for i in (30, 70, N_ITER)}
-step_xa = {i: float(np.abs(stp.snapshots[i].x_a[np.abs(tt - T_STEP) < 0.5]).max())
-           for i in (30, 70, N_ITER)}
-print("mismatch case, max |x_a| on t < 0.5 s after 30/70/400 passes: "
-      + "/".join(f"{v:.2f}" for v in start_xa.values()) + "; on t > 8 s: "
-      + "/".join(f"{v:.2f}" for v in late_xa.values()))
-print("step case, max |x_a| within 0.5 s of the step: "
-      + "/".join(f"{v:.2f}" for v in step_xa.values()))
-assert start_xa[30] < start_xa[70] < start_xa[N_ITER]
-assert step_xa[30] < step_xa[70] < step_xa[N_ITER]
-assert late_xa[N_ITER] > 10 * late_xa[30]
-claim("x_a grows at the mismatch points every pass (over-training)", "Sec. 4.10",
-      "qualitative", f"max |x_a| near t = 0: {start_xa[30]:.2f} → {start_xa[N_ITER]:.2f}; near "
-      f"the step: {step_xa[30]:.2f} → {step_xa[N_ITER]:.2f} (30 → {N_ITER} passes)", "confirmed")
-claim("The overshoot's effects spread out from the mismatch points as oscillations",
-      "Sec. 4.10", "qualitative", f"max |x_a| on t > 8 s: {late_xa[30]:.2f} → "
-      f"{late_xa[N_ITER]:.2f} (mismatch case)", "confirmed")
+start, at_step, late = ot.start_peak, ot.step_peak, ot.late_peak
+claims.add("x_a grows at the mismatch points every pass (over-training)", "Sec. 4.10",
+           "qualitative", f"max |x_a| near t = 0: {start[30]:.2f} → {start[N_ITER]:.2f}; near "
+           f"the step: {at_step[30]:.2f} → {at_step[N_ITER]:.2f} (30 → {N_ITER} passes)",
+           "confirmed", evidence=start[30] < start[70] < start[N_ITER]
+           and at_step[30] < at_step[70] < at_step[N_ITER])
+claims.add("The overshoot's effects spread out from the mismatch points as oscillations",
+           "Sec. 4.10", "qualitative", f"max |x_a| on t > 8 s: {late[30]:.2f} → "
+           f"{late[N_ITER]:.2f} (mismatch case)", "confirmed",
+           evidence=late[N_ITER] > 10 * late[30])
 
 # %% [markdown]
 # ## 5. Output limiting (fig. 4.11)
 #
 # With both a step and a wrong start, and $x_a$ trained towards zero at rate $\beta = 0.2$, the
 # loop settles: there is a weight at each mismatch point where the pull of $x_q$ and the pull
-# towards zero balance.
+# towards zero balance. The table compares the two rates: how much the peak feed-forward and
+# the error still move between passes 50 and 400, how long the position takes after the step to
+# come back within 0.1 of $p_d$, and the RMS error on $2 \le t < 5$ s, away from both mismatch
+# points.
 
 # %%
-lim, lim2 = (curves[f"step + mismatch, limiting β = {b}"] for b in (0.2, 0.02))
-fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
-show(axes[0], axes[1], lim.snapshots[50], ref_step, "β = 0.2")
-axes[0].set_title("Fig. 4.11 of the thesis, reproduced (50 passes)")
-axes[0].set_ylabel("position $p$")
-axes[1].set_ylabel("velocity $v$")
-axes[1].set_xlabel("t (s)")
-fig.tight_layout()
+lim_curve = {b: curves[f"step + mismatch, limiting β = {b:g}"] for b in (0.2, 0.02)}
+figures.output_limiting(lim_curve[0.2], ref_step, 0.2, passes=50)
 plt.show()
-
-settle = abs(lim.peak_xa[-1] - lim.peak_xa[49]) / lim.peak_xa[-1]
-drift = abs(lim.rms_error[-1] - lim.rms_error[49])
-print(f"β = 0.2: peak |x_a| {lim.peak_xa[49]:.3f} after 50 passes, {lim.peak_xa[-1]:.3f} after "
-      f"{N_ITER}; RMS error {lim.rms_error[49]:.3f} → {lim.rms_error[-1]:.3f}")
-
-
-def recovery(result, reference, tol=0.1):
-    """Seconds after the step until the position error first falls below tol."""
-    k0 = int(round(T_STEP / H))
-    ok = np.nonzero(np.abs(result.y[k0:, 0] - reference.y[k0:, 0]) < tol)[0]
-    return np.inf if ok.size == 0 else ok[0] * H
-
-
-rec = {b: recovery(c.snapshots[N_ITER], ref_step) for b, c in ((0.2, lim), (0.02, lim2))}
-away = t < T_STEP - 1.0
-bias = {b: float(np.sqrt(np.mean((c.snapshots[N_ITER].y[away & (t > 2), 0]
-                                  - ref_step.y[away & (t > 2), 0]) ** 2)))
-        for b, c in ((0.2, lim), (0.02, lim2))}
-shown = {b: "never" if np.isinf(r) else f"{r:.2f} s" for b, r in rec.items()}
-print(f"re-acquisition after the step (|error| < 0.1): {shown[0.2]} with β = 0.2, "
-      f"{shown[0.02]} with β = 0.02")
-print(f"RMS error on 2 s < t < 5 s (away from the mismatch points): {bias[0.2]:.3f} with "
-      f"β = 0.2, {bias[0.02]:.3f} with β = 0.02")
-assert settle < 0.01 and drift < 0.01
-assert rec[0.2] > rec[0.02]
-claim("Output limiting restores convergence with a step and a wrong start", "Sec. 4.11, fig. 4.11",
-      "converged after 5(0) passes",
-      f"peak |x_a| changes {settle:.2%} between passes 50 and {N_ITER}", "confirmed")
-claim("Re-acquisition after the step depends on the limiting rate", "Sec. 4.11", "qualitative",
-      f"{shown[0.2]} (β = 0.2) vs {shown[0.02]} (β = 0.02)",
-      "confirmed: the larger rate re-acquires more slowly (here never within 0.1)")
+lim = {b: study.limiting(c, ref_step, setup.t_step, early=50) for b, c in lim_curve.items()}
+show_table({f"β = {b:g}": m.row() for b, m in lim.items()}, index="limiting", fmt=".3f")
+back = {b: m.row()["re-acquires after"] for b, m in lim.items()}
+claims.add("Output limiting restores convergence with a step and a wrong start",
+           "Sec. 4.11, fig. 4.11", "converged after 5(0) passes",
+           f"peak |x_a| changes {lim[0.2].settle:.2%} between passes 50 and {N_ITER}",
+           "confirmed", evidence=lim[0.2].settle < 0.01 and lim[0.2].drift < 0.01)
+claims.add("Re-acquisition after the step depends on the limiting rate", "Sec. 4.11",
+           "qualitative", f"{back[0.2]} (β = 0.2) vs {back[0.02]} (β = 0.02)",
+           "confirmed: the larger rate re-acquires more slowly (here never within 0.1)",
+           evidence=np.isinf(lim[0.2].recovery) and lim[0.02].recovery < np.inf)
 
 # %% [markdown]
 # The price of limiting is plain in the numbers: away from the mismatch points the equilibrium of
@@ -380,56 +269,42 @@ claim("Re-acquisition after the step depends on the limiting rate", "Sec. 4.11",
 # climb several times higher before they balance (numbers above and in the table of Sec. 6).
 
 # %%
-assert bias[0.02] < bias[0.2] and lim2.peak_xa[-1] > lim.peak_xa[-1]
-claim("Position tracks the reference reasonably well except near the mismatch points",
-      "Sec. 4.11", "qualitative",
-      f"RMS error away from them {bias[0.2]:.3f} (β = 0.2), {bias[0.02]:.3f} (β = 0.02)",
-      "holds for β = 0.02; with β = 0.2 the bias x_q = (β/α) x_a spoils tracking everywhere")
+bias = {b: m.bias for b, m in lim.items()}
+claims.add("Position tracks the reference reasonably well except near the mismatch points",
+           "Sec. 4.11", "qualitative",
+           f"RMS error away from them {bias[0.2]:.3f} (β = 0.2), {bias[0.02]:.3f} (β = 0.02)",
+           "holds for β = 0.02; with β = 0.2 the bias x_q = (β/α) x_a spoils tracking everywhere",
+           evidence=bias[0.02] < bias[0.2]
+           and lim_curve[0.02].peak_xa[-1] > lim_curve[0.2].peak_xa[-1])
 
 # %% [markdown]
 # ## 6. Learning curves
 #
 # RMS position error and peak $|x_a|$ for every pass of every case. Matched start and output
 # limiting settle; with a mismatch and no limiting the feed-forward peak keeps growing — in the
-# mismatch case the error grows with it, in the step case the error stays level.
+# mismatch case the error grows with it, in the step case the error stays level. The table
+# gives the error at passes 1, 8, 50 and 400, the least error with the pass that reached it
+# (a case that later grows worse shows its best pass here), and the peak feed-forward.
 
 # %%
-fig, axes = plt.subplots(1, 2, figsize=(13, 4))
-for name, c in curves.items():
-    it = np.arange(1, len(c.rms_error) + 1)
-    axes[0].semilogy(it, c.rms_error, label=name)
-    axes[1].semilogy(it, c.peak_xa, label=name)
-axes[0].set_ylabel("RMS position error per pass")
-axes[1].set_ylabel("peak $|x_a|$ per pass")
-for ax in axes:
-    ax.set_xlabel("iteration (pass)")
-axes[0].legend(fontsize=8)
-fig.tight_layout()
+figures.learning_curves(curves)
 plt.show()
-rows = ["| case | RMS error, pass 1 | pass 8 | pass 50 | pass 400 | peak \\|x_a\\|, pass 50 | "
-        "pass 400 |", "|---|---|---|---|---|---|---|"]
-for name, c in curves.items():
-    rows.append(f"| {name} | {c.rms_error[0]:.3f} | {c.rms_error[7]:.3f} | {c.rms_error[49]:.3f}"
-                f" | {c.rms_error[-1]:.3f} | {c.peak_xa[49]:.2f} | {c.peak_xa[-1]:.2f} |")
-display(Markdown("\n".join(rows)))
+show_table(study.curve_rows(curves, passes=(1, 8, 50, N_ITER), peak_passes=(50, N_ITER)),
+           index="case", fmt=".3f")
 
 # %% [markdown]
 # After training on the matched trajectory the feedback does little: the fully trained
-# controller leans on $A$, and $Q$ is left only for disturbances (Sec. 4.8).
+# controller leans on $A$, and $Q$ is left only for disturbances (Sec. 4.8). The share of the
+# feedback is the RMS of $x_q$ over the RMS of the whole input $x_a + x_q$ along one pass.
 
 # %%
-def share(result):
-    """RMS of the feedback x_q over RMS of the whole input x_a + x_q, over one pass."""
-    return float(np.sqrt(np.mean(result.x_q ** 2) / np.mean((result.x_a + result.x_q) ** 2)))
-
-
-shares = {i: share(match.snapshots[i]) for i in (1, 8, N_ITER)}
+shares = {i: study.feedback_share(match.snapshots[i]) for i in (1, 8, N_ITER)}
 print("matched start: RMS x_q / RMS x after 1/8/400 passes: "
       + "/".join(f"{v:.3f}" for v in shares.values()))
-assert shares[N_ITER] < 0.1 * shares[1] and shares[N_ITER] < shares[8]
-claim("When trained, feedback has little effect; control moves from Q to A", "Secs. 4.6, 4.8",
-      "qualitative", f"x_q carries {shares[1]:.0%} of the input on pass 1, "
-      f"{shares[N_ITER]:.1%} on pass {N_ITER}", "confirmed")
+claims.add("When trained, feedback has little effect; control moves from Q to A",
+           "Secs. 4.6, 4.8", "qualitative", f"x_q carries {shares[1]:.0%} of the input on pass "
+           f"1, {shares[N_ITER]:.1%} on pass {N_ITER}", "confirmed",
+           evidence=shares[N_ITER] < 0.1 * shares[1] and shares[N_ITER] < shares[8])
 
 # %% [markdown]
 # ## 7. The two input forms (fig. 4.5a and 4.5b)
@@ -441,27 +316,23 @@ claim("When trained, feedback has little effect; control moves from Q to A", "Se
 # desired state, usable on any trajectory inside that tube.
 
 # %%
-state_ctl = make(ref, inputs="state")
+state_ctl = setup.controller(ref, inputs="state")
 state_curve = state_ctl.learn(N_ITER)
-state_strong = make(ref, inputs="state", kp=3.5, kv=3.5).learn(N_ITER)
-s_min = int(np.argmin(state_curve.rms_error))
-print(f"(y_d, y_d') input, {state_ctl.cmac.n_weights} weights, k = 0.5: RMS error "
-      f"{state_curve.rms_error[0]:.3f} → {state_curve.rms_error[7]:.3f} (pass 8), least "
-      f"{state_curve.rms_error[s_min]:.3f} (pass {s_min + 1}), {state_curve.rms_error[-1]:.3f} "
-      f"(pass {N_ITER}); time input {match.rms_error[7]:.3f} (8), {match.rms_error[-1]:.3f}"
-      f" ({N_ITER})")
-print(f"(y_d, y_d') input, k = 3.5: {state_strong.rms_error[0]:.3f} → "
-      f"{state_strong.rms_error[-1]:.2e} (pass {N_ITER})")
-assert state_curve.status == "completed" and state_strong.status == "completed"
-assert state_curve.rms_error[7] < 0.15 * state_curve.rms_error[0]
-assert state_curve.rms_error[-1] > 3 * state_curve.rms_error[s_min]
-assert state_strong.rms_error[-1] < 0.01 * state_strong.rms_error[0]
-claim("The (y_d, ẏ_d)-input form behaves like the time-input form on a repeated trajectory",
-      "Sec. 4.9, fig. 4.5", "equivalent",
-      f"same first 8 passes ({state_curve.rms_error[7] / state_curve.rms_error[0]:.0%} vs "
-      f"{match.rms_error[7] / match.rms_error[0]:.0%} of pass 1), but with k = 0.5 it drifts back"
-      f" to {state_curve.rms_error[-1]:.3f} by pass {N_ITER}",
-      "partly: equivalent early; long runs differ (Sec. 10)")
+state_strong = setup.controller(ref, inputs="state", kp=3.5, kv=3.5).learn(N_ITER)
+assert state_curve.status == state_strong.status == "completed"
+forms = {f"(y_d, ẏ_d), {state_ctl.cmac.n_weights} weights, k = 0.5": state_curve,
+         "time, k = 0.5": match, "(y_d, ẏ_d), k = 3.5": state_strong}
+show_table(study.curve_rows(forms, passes=(1, 8, N_ITER), peak_passes=()), index="input",
+           fmt=".3g")
+s_min, s8 = int(np.argmin(state_curve.rms_error)), state_curve.rms_error[7]
+assert state_strong.rms_error[-1] < 0.01 * state_strong.rms_error[0]  # both converge at k = 3.5
+claims.add("The (y_d, ẏ_d)-input form behaves like the time-input form on a repeated trajectory",
+           "Sec. 4.9, fig. 4.5", "equivalent",
+           f"same first 8 passes ({s8 / state_curve.rms_error[0]:.0%} vs {ratio8:.0%} of pass "
+           f"1), but with k = 0.5 it drifts back to {state_curve.rms_error[-1]:.3f} by pass "
+           f"{N_ITER}", "partly: equivalent early; long runs differ (Sec. 10)",
+           evidence=s8 < 0.15 * state_curve.rms_error[0]
+           and state_curve.rms_error[-1] > 3 * state_curve.rms_error[s_min])
 
 # %% [markdown]
 # On the same trajectory the two forms agree for the first passes, but with the printed gains
@@ -481,59 +352,34 @@ claim("The (y_d, ẏ_d)-input form behaves like the time-input form on a repeate
 # is right. The joint swings between $\pm 60°$, $p_d = (\pi/3)\sin(2\pi t/5)$, under a PD with
 # $k_p = M_{22}\,\omega_n^2$, $k_v = 2\zeta\omega_n M_{22}$, $\omega_n = 4$ rad/s, $\zeta = 0.7$
 # (gains as weak as the unit mass's could not hold the arm up against its 42 N m of gravity
-# torque on the first pass).
+# torque on the first pass). Both input forms learn for 200 passes. As a yardstick, the best
+# feed-forward *affine* in $(p_d, v_d, a_d)$ — a linear plant's exact inverse — is fitted to
+# $x^*$ by least squares and held fixed in the same PD loop, without learning.
 
 # %%
 joint = fel.arm_joint(irb120_point_mass())
 m22, g2 = joint.params["inertia"], joint.params["gravity_torque"]
-ref_arm = fel.reference_from_positions(np.pi / 3 * np.sin(2 * np.pi * H * np.arange(N + 2) / 5),
-                                       H)
-arm_ctl = {form: make(ref_arm, inputs=form, plant=joint, kp=16 * m22, kv=5.6 * m22)
+ref_arm = setup.reference(amplitude=np.pi / 3, period=5.0)
+arm_ctl = {form: setup.controller(ref_arm, inputs=form, plant=joint, kp=16 * m22, kv=5.6 * m22)
            for form in ("time", "state")}
 arm_curve = {form: c.learn(200) for form, c in arm_ctl.items()}
-x_star = arm_ctl["time"].target()
-features = np.column_stack([ref_arm.state_inputs(), np.ones(N)])
-affine = np.linalg.lstsq(features, x_star, rcond=None)[0]
-affine_rms = float(np.sqrt(np.mean((features @ affine - x_star) ** 2)))
-arm_fit = {form: fel.best_feedforward(c) for form, c in arm_ctl.items()}
-arm_online = {form: fel.feedforward_residual(c) for form, c in arm_ctl.items()}
-print(f"M22 = {m22:.3f} kg m^2, G2(0) = {g2:.2f} N m")
-for form in ("time", "state"):
-    cv = arm_curve[form]
-    print(f"{form:5s} input: RMS error {cv.rms_error[0]:.3f} → {cv.rms_error[-1]:.4f} rad; "
-          f"feed-forward residual {arm_online[form]:.2f} N m online, "
-          f"{arm_fit[form].residual_rms:.3f} N m best")
-# the same PD loop with the best affine feed-forward held fixed (no learning)
-affine_pass = arm_ctl["time"].run_pass(feedforward=features @ affine)
-affine_err = affine_pass.rms_error(ref_arm)
-print(f"best affine feed-forward in (p_d, v_d, a_d): residual {affine_rms:.2f} N m; with it the "
-      f"loop tracks to {affine_err:.4f} rad RMS")
-
-fig, axes = plt.subplots(1, 2, figsize=(13, 3.6))
-axes[0].plot(t[:-1], x_star, "k--", label="perfect inverse $x^*$")
-axes[0].plot(t[:-1], arm_ctl["time"].feedforward(), label="learned $x_a$ (time input)")
-axes[0].plot(t[:-1], arm_ctl["state"].feedforward(), label="learned $x_a$ ((y_d, ẏ_d) input)",
-             alpha=0.8)
-axes[0].plot(t[:-1], features @ affine, ":", label="best affine fit")
-axes[0].set_xlabel("t (s)")
-axes[0].set_ylabel("joint torque (N m)")
-axes[0].legend(fontsize=8)
-for form, cv in arm_curve.items():
-    axes[1].semilogy(np.arange(1, 201), cv.rms_error, label=f"{form} input")
-axes[1].set_xlabel("iteration (pass)")
-axes[1].set_ylabel("RMS joint-angle error (rad)")
-axes[1].legend(fontsize=8)
-fig.tight_layout()
+affine = yardsticks.affine_feedforward(arm_ctl["time"])
+affine_err = arm_ctl["time"].run_pass(feedforward=affine.fitted).rms_error(ref_arm)
+print(f"M22 = {m22:.3f} kg m^2, G2(0) = {g2:.2f} N m; best affine feed-forward: residual "
+      f"{affine.residual_rms:.2f} N m, with it the loop tracks to {affine_err:.4f} rad RMS")
+show_table(study.curve_rows({f"{f} input": c for f, c in arm_curve.items()}, passes=(1, 200),
+                            peak_passes=(200,)), index="arm joint", fmt=".3g")
+figures.arm_inverse(arm_ctl, affine.fitted, arm_curve)
 plt.show()
-assert all(cv.status == "completed" and cv.rms_error[-1] < 0.02 * cv.rms_error[0]
-           for cv in arm_curve.values())
-assert affine_err > 10 * max(cv.rms_error[-1] for cv in arm_curve.values())
-claim("FBE learns the inverse of a nonlinear plant (the feed-forward copes with nonlinearity)",
-      "Sec. 4.8", "qualitative",
-      f"arm joint: error ÷{arm_curve['time'].rms_error[0] / arm_curve['time'].rms_error[-1]:.0f} "
-      f"(time input), ÷{arm_curve['state'].rms_error[0] / arm_curve['state'].rms_error[-1]:.0f} "
-      f"((y_d, ẏ_d) input) to {arm_curve['time'].rms_error[-1]:.4f} rad; the best affine "
-      f"feed-forward leaves {affine_err:.4f} rad", "confirmed")
+err = {form: cv.rms_error for form, cv in arm_curve.items()}
+claims.add("FBE learns the inverse of a nonlinear plant (the feed-forward copes with "
+           "nonlinearity)", "Sec. 4.8", "qualitative",
+           f"arm joint: error ÷{err['time'][0] / err['time'][-1]:.0f} (time input), "
+           f"÷{err['state'][0] / err['state'][-1]:.0f} ((y_d, ẏ_d) input) to "
+           f"{err['time'][-1]:.4f} rad; the best affine feed-forward leaves {affine_err:.4f} rad",
+           "confirmed", evidence=all(c.status == "completed" and c.rms_error[-1] < 0.02 *
+                                     c.rms_error[0] for c in arm_curve.values())
+           and affine_err > 10 * max(e[-1] for e in err.values()))
 
 # %% [markdown]
 # Both forms track to under a milliradian, yet the 3-input CMAC's torque chatters by several
@@ -548,28 +394,21 @@ claim("FBE learns the inverse of a nonlinear plant (the feed-forward copes with 
 # through cvxpy, status checked); its residual is the floor that online learning can only
 # approach from above. Online learning does not minimise this residual — it minimises the
 # feedback effort — so the gap measures how far the learned weights are from the best inverse.
+# The table puts the trained controllers of the sections above against their floors.
 
 # %%
-rows = ["| plant, input, case | residual RMS, online | least-squares floor | ratio |",
-        "|---|---|---|---|"]
-gaps = {}
-for label, (ctl, _) in [("unit mass, t, y(0) = y_d(0)", cases["y(0) = y_d(0)"]),
-                        ("unit mass, t, starting mismatch", cases["starting mismatch"]),
-                        ("unit mass, t, step + mismatch, β = 0.2",
-                         cases["step + mismatch, limiting β = 0.2"]),
-                        ("unit mass, (y_d, ẏ_d), y(0) = y_d(0)", (state_ctl, None)),
-                        ("arm joint, t", (arm_ctl["time"], None)),
-                        ("arm joint, (y_d, ẏ_d)", (arm_ctl["state"], None))]:
-    fit = fel.best_feedforward(ctl)
-    online = fel.feedforward_residual(ctl)
-    gaps[label] = (online, fit.residual_rms)
-    rows.append(f"| {label} | {online:.4f} | {fit.residual_rms:.2e} | "
-                f"{online / max(fit.residual_rms, 1e-12):.3g} |")
-display(Markdown("\n".join(rows)))
-assert all(online >= floor - 1e-9 for online, floor in gaps.values())
-m_online, m_floor = gaps["unit mass, t, y(0) = y_d(0)"]
-bad_online = gaps["unit mass, t, starting mismatch"][0]
-assert bad_online > 10 * m_online
+trained = {"unit mass, t, y(0) = y_d(0)": cases["y(0) = y_d(0)"][0],
+           "unit mass, t, starting mismatch": cases["starting mismatch"][0],
+           "unit mass, t, step + mismatch, β = 0.2": cases["step + mismatch, limiting β = 0.2"][0],
+           "unit mass, (y_d, ẏ_d), y(0) = y_d(0)": state_ctl,
+           "arm joint, t": arm_ctl["time"], "arm joint, (y_d, ẏ_d)": arm_ctl["state"]}
+gaps = yardsticks.floor_rows(trained)
+show_table(gaps, index="plant, input, case",
+           fmt={"residual RMS, online": ".4f", "least-squares floor": ".2e", "ratio": ".3g"})
+online = {label: row["residual RMS, online"] for label, row in gaps.items()}
+assert all(row["residual RMS, online"] >= row["least-squares floor"] - 1e-9
+           for row in gaps.values())
+assert online["unit mass, t, starting mismatch"] > 10 * online["unit mass, t, y(0) = y_d(0)"]
 
 # %% [markdown]
 # Online learning stays well above the floor even where it tracks almost perfectly (the arm
@@ -579,18 +418,16 @@ assert bad_online > 10 * m_online
 # residual shows it:
 
 # %%
-resid = arm_ctl["time"].feedforward() - x_star
-spec = np.abs(np.fft.rfft(resid)) ** 2
-freq = np.fft.rfftfreq(resid.size, H)
-fast = spec[freq > 1.0].sum() / spec.sum()
+resid = arm_ctl["time"].feedforward() - arm_ctl["time"].target()
+fast = yardsticks.energy_above(resid, setup.h, 1.0)
 print(f"arm joint, time input: {fast:.1%} of the feed-forward residual's energy lies above 1 Hz "
       f"(the reference is at 0.2 Hz)")
 assert fast > 0.5
-print(f"mismatch case: online residual {bad_online:.3f} vs {m_online:.3f} from a matched start")
 
 # %% [markdown]
-# At a mismatch the weights are far from any inverse: the over-trained spikes are not an
-# approximation of $x^*$ but a response to an error no feed-forward can remove.
+# At a mismatch the weights are far from any inverse — the online residual of the mismatch case
+# is more than ten times that of the matched start (table above): the over-trained spikes are
+# not an approximation of $x^*$ but a response to an error no feed-forward can remove.
 #
 # ## 10. Beyond the source: why the weak printed gains learn slowly and can drift
 #
@@ -607,26 +444,20 @@ print(f"mismatch case: online residual {bad_online:.3f} vs {m_online:.3f} from a
 
 # %%
 w_grid = np.logspace(-2, 2, 400)
-
-
-def re_l(kp, kv):
-    s = 1j * w_grid
-    return ((kv * s + kp) / (s ** 2 + kv * s + kp)).real
-
-
-w_cross = w_grid[np.argmax(re_l(0.5, 0.5) < 0)]
-strong = make(ref, kp=3.5, kv=3.5).learn(N_ITER)
-print(f"k = 0.5: Re L < 0 from {w_cross:.2f} rad/s; k = 3.5: min Re L = {re_l(3.5, 3.5).min():.2e}")
+w_cross = yardsticks.sign_change(0.5, 0.5, w_grid)
+re_strong = yardsticks.loop_real_part(3.5, 3.5, w_grid).min()
+strong = setup.controller(ref, kp=3.5, kv=3.5).learn(N_ITER)
+print(f"k = 0.5: Re L < 0 from {w_cross:.2f} rad/s; k = 3.5: min Re L = {re_strong:.2e}")
 print(f"matched start, pass {N_ITER}: RMS error {match.rms_error[-1]:.2e} (k = 0.5) vs "
       f"{strong.rms_error[-1]:.2e} (k = 3.5)")
-assert abs(w_cross - 1.0) < 0.05 and re_l(3.5, 3.5).min() > 0
+assert abs(w_cross - 1.0) < 0.05 and re_strong > 0
 assert strong.rms_error[-1] < 0.01 * match.rms_error[-1]
 
 # %% [markdown]
 # ## Claims checked
 
 # %%
-display(Markdown(claims.markdown()))
+claims.show()
 assert len(claims) >= 12
 
 # %% [markdown]

@@ -20,160 +20,129 @@
 # in the same run on the same machine, so that a ratio means something even when the machine is
 # loaded. `make bench` re-runs the benchmarks; the governor, re-planning and campaign timings
 # come from their pipelines (`make pipelines`). This page only reads what they wrote: every
-# number below is from `data/`.
+# number below is from `data/`, through `ftcbook.book.performance`, which turns each artifact
+# into table rows and never times anything itself.
 
 # %%
-import json
-from pathlib import Path
-
 import matplotlib.pyplot as plt
-from IPython.display import Markdown, display
 
-from ftcbook.book.manifest import read_json
-
-
-def table(head, rows):
-    """A Markdown table from a header and rows of cells."""
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
-    display(Markdown("\n".join(lines)))
-
-
-def manifest(path):
-    return json.loads(Path(path).read_text())
-
+from ftcbook.book import performance as perf
+from ftcbook.book.tables import show_table
 
 # %% [markdown]
-# ## The machine and the versions
+# ## The machine, the versions and how each time was taken
 #
-# Each benchmark records the machine it ran on, and its manifest the package versions.
+# Each benchmark records the machine it ran on (its architecture, core count and platform
+# string), and its pipeline's manifest the package versions; the governor's timing files keep
+# no machine record of their own, so only the manifest's platform is shown for them. The
+# *timing* column says how a number was obtained:
+#
+# - **best of N interleaved rounds** (`ftcbook.book.benchmarking.best_times`): every contender
+#   runs once to warm its caches, then N rounds follow in which the contenders take turns, with
+#   the garbage collector off, and each keeps its shortest time. Other processes can only add
+#   time, so the minimum is the best estimate of the undisturbed cost, and because the
+#   contenders alternate within a round a busy spell of the machine slows all of them alike
+#   rather than whichever happened to run then.
+# - **one solve per step** (the governor): each of the 200 steps is solved once and the table
+#   gives the median, the 95th percentile and the largest time over the steps. The median is
+#   robust to a few disturbed steps; the tail columns are not, and include the machine's noise.
+# - **one run per method** (re-planning, the book build): a single wall-clock measurement,
+#   as exposed to the load as any one run; the re-planning pipeline pins BLAS to the recorded
+#   thread count, because threads only contend for the cores on programs this small.
+#
+# The *load average* (the 1-minute average number of runnable processes, before and after the
+# run) is recorded only by the campaign benchmark. Before the run it counts other jobs alone: a
+# value near the core count means the cores were already busy, and afterwards it includes the
+# benchmark's own workers. The machine is shared, so absolute times move between runs; the
+# ratios, taken within one run, are what the chapters rely on.
 
 # %%
-benches = {
-    "manipulator dynamics": ("data/manipulator/bench.json",
-                             "data/manipulator/bench_manipulator.manifest.json", "bench"),
-    "invariant sets (mRPI)": ("data/fdi/bench_rpi.json", "data/fdi/bench_rpi.manifest.json",
-                              "bench"),
-    "re-planning outer loop": ("data/replanning/timing.json",
-                               "data/replanning/replanning_study.manifest.json", "pipelines"),
-    "book build": ("data/book/bench_book.json", "data/book/bench_book.manifest.json", "bench"),
-}
-data = {k: read_json(f, target) for k, (f, _, target) in benches.items()}
-mans = {k: manifest(m) for k, (_, m, _) in benches.items()}
-rows = []
-for k, d in data.items():
-    m = d["machine"]
-    rows.append([k, f"{m['machine']}, {m['cpu_count']} cores", m["platform"],
-                 ", ".join(f"{p} {v}" for p, v in sorted(mans[k]["versions"].items())
-                           if p in ("python", "numpy", "drake", "pin", "casadi", "scipy"))])
-table(["benchmark", "machine", "platform", "versions"], rows)
-assert all(d["machine"]["cpu_count"] >= 1 for d in data.values())
+machines = perf.machine_rows()
+show_table(machines)
+assert all(r["cores"] is None or r["cores"] >= 1 for r in machines)
 
 # %% [markdown]
 # ## Manipulator dynamics (chapter 4)
 #
 # Inverse dynamics and mass matrix of the thesis's arm over $10^4$ random states: our batched
 # Newton–Euler against Pinocchio's `rnea`/`crba` and Drake's `MultibodyPlant`, called in a loop
-# (both are single-state APIs); best of several interleaved rounds.
+# (both are single-state APIs); best of several interleaved rounds. Each time is per state. The
+# ratios divide *our* time by the peer's, so a value below 1 means ours is faster: ours /
+# Pinocchio and ours / Drake for the inverse dynamics, and ours / `crba` for the mass matrix.
+# The target set for the batched recursion was at most half of Pinocchio's time.
 
 # %%
-rows = []
-for mdl in data["manipulator dynamics"]["models"].values():
-    s, r = mdl["seconds_per_state"], mdl["ratios"]
-    rows.append([mdl["name"], f"{1e6 * s['inverse_dynamics']['ours_batched']:.2f}",
-                 f"{1e6 * s['inverse_dynamics']['pinocchio_loop']:.2f}",
-                 f"{1e6 * s['inverse_dynamics']['drake_loop']:.2f}",
-                 f"{r['ours_batched/pinocchio']:.2f}", f"{r['ours_batched/drake']:.3f}",
-                 f"{r['mass_matrix_ours_batched/pinocchio']:.2f}"])
-table(["model", "ours µs/state", "Pinocchio µs/state", "Drake µs/state", "ours / Pinocchio",
-       "ours / Drake", "mass matrix ours / crba"], rows)
-ratios = [m["ratios"]["ours_batched/pinocchio"]
-          for m in data["manipulator dynamics"]["models"].values()]
-print(f"target ours/Pinocchio <= 0.5: {'met' if max(ratios) <= 0.5 else 'not met'} "
-      f"(worst {max(ratios):.2f})")
+dynamics = perf.dynamics_rows(perf.load("manipulator dynamics"))
+show_table(dynamics, fmt=perf.FORMATS["dynamics"])
+worst = max(r["ours / Pinocchio"] for r in dynamics)
+print(f"target ours/Pinocchio <= 0.5: {'met' if worst <= 0.5 else 'not met'} (worst {worst:.2f})")
 
 # %% [markdown]
 # ## Invariant sets (chapter 1)
 #
 # The outer approximation of the minimal robust positively invariant set of each sensor's
 # estimation error: our zonotope implementation (support functions, no vertex enumeration)
-# against the same algorithm on vertices, at three accuracies.
+# against the same algorithm on vertices, at three accuracies ε. The speed-up is the other way
+# round from the table above: the *baseline's* time divided by ours, so larger is better for us.
+# A smaller ε takes more terms of the Minkowski sum, hence more generators for us and more
+# vertices to sum and prune for the baseline.
 
 # %%
-rpi = data["invariant sets (mRPI)"]
-rows, all_r = [], []
-for sensor, s in rpi["sensors"].items():
-    for eps, r in s["results"].items():
-        all_r.append(r["ratio_baseline_over_ours"])
-        rows.append([sensor, eps, r["generators"], f"{1e3 * r['seconds_ours']:.2f}",
-                     f"{1e3 * r['seconds_baseline']:.1f}", f"{r['ratio_baseline_over_ours']:.0f}x"])
-table(["sensor", "ε", "generators", "ours ms", "vertex baseline ms", "speed-up"], rows)
-assert min(all_r) == rpi["ratio_min"] and max(all_r) == rpi["ratio_max"]
+rpi = perf.load("invariant sets (mRPI)")
+sets = perf.invariant_set_rows(rpi)
+show_table(sets, fmt=perf.FORMATS["invariant sets"])
+speedups = [r["baseline / ours"] for r in sets]
+assert min(speedups) == rpi["ratio_min"] and max(speedups) == rpi["ratio_max"]
 
 # %% [markdown]
 # ## The governor's programs (chapter 2)
 #
 # Per-step solve times over one turn (200 steps) of every method, in one pipeline run, and the
-# ratio of each median to the dual reformulation's. The MILP runs are in the baselines pipeline
-# (same machine, another run); SCIP only on the hard steps.
+# ratio of each median to the dual reformulation's median (so the dual's own row reads 1, and a
+# method twice as slow per typical step reads 2). The MILP runs are in the baselines pipeline
+# (same machine, another run, which kept no 95th percentile); SCIP only on the hard steps, where
+# each row is that single step's time against the same dual median.
 
 # %%
-gt = read_json("data/governor/timing.json", "pipelines")
-bt = read_json("data/governor/baselines_timing.json", "pipelines")
-t_dual = gt["dual"]["solve_time"]["median"]
-rows = []
-for key in ("pointwise", "dual", "mpcc_scholtes", "mpcc_snopt"):
-    st = gt[key]["solve_time"]
-    rows.append([key, f"{1e3 * st['median']:.1f}", f"{1e3 * st['p95']:.1f}",
-                 f"{1e3 * st['max']:.0f}", f"{st['median'] / t_dual:.2f}"])
-for key in ("milp", "milp_dual"):
-    st = bt[f"{key}_summary"]
-    rows.append([key, f"{1e3 * st['median']:.1f}", "—", f"{1e3 * st['max']:.0f}",
-                 f"{st['median'] / t_dual:.2f}"])
-for sp in bt["spot"]:
-    rows.append([f"SCIP, step {sp['step']}", f"{1e3 * sp['scip']['solve_time']:.0f}", "—", "—",
-                 f"{sp['scip']['solve_time'] / t_dual:.0f}"])
-table(["method", "median ms", "p95 ms", "max ms", "median / dual's"], rows)
-assert gt["mpcc_scholtes"]["solve_time"]["median"] > gt["dual"]["solve_time"]["median"]
+governor = perf.governor_rows(perf.load("governor programs"),
+                              perf.load("governor MILP baselines"))
+show_table(governor, fmt=perf.FORMATS["governor"])
+by_method = {r["method"]: r for r in governor}
+assert by_method["mpcc_scholtes"]["median ms"] > by_method["dual"]["median ms"]
 
 # %% [markdown]
 # ## Set-point re-planning (chapter 6)
 #
 # Time per outer (re-planning) step of the Hamiltonian loop — the forward–backward sweep over the
 # whole horizon, the receding-horizon version in numpy and with its window compiled by CasADi —
-# against the IPOPT solution of the same problem, amortised over the outer steps.
+# against the IPOPT solution of the same problem, amortised over the outer steps. The sweep's and
+# IPOPT's times are their whole solve divided by the number of outer steps; the receding
+# horizon's is the median step. The last column divides IPOPT's time by the compiled receding
+# horizon's: how many times faster the compiled loop is than solving the program outright.
 
 # %%
-rp = data["re-planning outer loop"]["seconds_per_outer_step"]
-rows = [[case, *(f"{1e3 * t[k]:.2f}" for k in ("sweep", "receding", "receding_compiled",
-                                               "nlp")),
-         f"{t['nlp'] / t['receding_compiled']:.1f}"] for case, t in rp.items()]
-table(["case", "sweep ms", "receding ms", "receding, compiled ms", "IPOPT ms",
-       "IPOPT / compiled"], rows)
-best = min(t["receding_compiled"] for t in rp.values())
-print(f"target <= 1 ms per outer step: {'met' if best <= 1e-3 else 'not met'} "
-      f"(best {1e3 * best:.2f} ms)")
+replanning = perf.replanning_rows(perf.load("re-planning outer loop"))
+show_table(replanning, fmt=perf.FORMATS["replanning"])
+best = min(r["receding, compiled ms"] for r in replanning)
+print(f"target <= 1 ms per outer step: {'met' if best <= 1 else 'not met'} (best {best:.2f} ms)")
 
 # %% [markdown]
 # ## Building the book
 #
 # `make book` from a warm virtual environment with current data executes every chapter and
 # renders it. Measured by `pipelines/bench_book.py` (all chapters but this appendix, which cannot
-# time its own build); peak memory is that of the largest single process.
+# time its own build); peak memory is that of the largest single process. The per-chapter times
+# are whole seconds as the build prints them, so their sum may exceed the wall time by up to a
+# second per chapter.
 
 # %%
-bb = data["book build"]
-fig, ax = plt.subplots(figsize=(8, 3))
-names = list(bb["chapter_seconds"])
-ax.barh(names, [bb["chapter_seconds"][n] for n in names], color="C0")
-ax.set(xlabel="seconds to execute and render", title="time per chapter")
-ax.invert_yaxis()
-plt.tight_layout()
+bb = perf.load("book build")
+perf.book_build_figure(bb)
 plt.show()
-print(f"whole book {bb['wall_seconds']:.0f} s ({bb['wall_seconds'] / 60:.1f} min; target "
-      f"<= 10 min from a warm venv: {'met' if bb['wall_seconds'] <= 600 else 'not met'}), "
-      f"peak memory {bb['peak_rss_mib']:.0f} MiB")
-assert sum(bb["chapter_seconds"].values()) <= bb["wall_seconds"] + len(names)
+wall = bb["wall_seconds"]
+print(f"whole book {wall:.0f} s ({wall / 60:.1f} min; target <= 10 min from a warm venv: "
+      f"{'met' if wall <= 600 else 'not met'}), peak memory {bb['peak_rss_mib']:.0f} MiB")
+assert sum(bb["chapter_seconds"].values()) <= wall + len(bb["chapter_seconds"])
 
 # %% [markdown]
 # ## Campaigns on Dask
@@ -182,24 +151,14 @@ assert sum(bb["chapter_seconds"].values()) <= bb["wall_seconds"] + len(names)
 # derived from the campaign's seed and the chunk's index, on a local `dask.distributed` cluster
 # (or the scheduler named by `FTCBOOK_DASK_SCHEDULER`). Throughput of the FDI campaign's trial
 # function in process (synchronous) and on 1 and 2 worker processes; the results of every mode
-# are checked identical.
+# are checked identical. *vs in-process* is a mode's trials per second divided by the in-process
+# rate; the cluster's start-up is timed apart and left out of the best time. The workers share
+# the machine's cores (first table) with the scheduler and the client process, so what a second
+# worker can add is bounded by the cores, not by the runner.
 
 # %%
-cb = read_json("data/campaign/bench_campaign.json", "bench")
-rows = [[r["mode"], r["workers"], f"{r['best_s']:.2f}", f"{r['trials_per_s']:.0f}",
-         f"{r['speedup_vs_sync']:.2f}", f"{r['startup_s']:.2f}"] for r in cb["rows"]]
-table(["mode", "workers", "best s", "trials / s", "vs in-process", "cluster start-up s"], rows)
-fig, ax = plt.subplots(figsize=(5, 3))
-dist = [r for r in cb["rows"] if r["workers"] > 0]
-ax.plot([r["workers"] for r in dist], [r["trials_per_s"] for r in dist], "o-",
-        label="local cluster")
-sync = next(r for r in cb["rows"] if r["workers"] == 0)
-ax.axhline(sync["trials_per_s"], color="k", ls="--", label="in process")
-ax.set(xlabel="worker processes", ylabel="trials per second", xticks=[1, 2],
-       title=f"{cb['n_trials']} trials, chunks of {cb['chunk_size']}")
-ax.legend()
-plt.tight_layout()
+cb = perf.load("campaign on Dask")
+show_table(perf.campaign_rows(cb), fmt=perf.FORMATS["campaign"])
+perf.campaign_figure(cb)
 plt.show()
 assert cb["results_identical"]
-print(f"machine: {cb['machine']['cpu_count']} cores; load average before/after "
-      f"{cb['load_average_before'][0]:.2f}/{cb['load_average_after'][0]:.2f}")

@@ -46,8 +46,8 @@ def main(argv: list[str] | None = None) -> int:
                    re.finditer(r"rendered (\S+)\.html in (\d+) s", proc.stdout)}
     result = {"wall_seconds": wall, "chapter_seconds": per_chapter, "left_out": sorted(SELF),
               "peak_rss_mib": peak_kib / 1024, "machine": machine_info(),
-              "what": "python -m ftcbook.book.build into a temporary folder: every chapter executed "
-                      "and rendered, data read from data/ (pipelines not re-run)"}
+              "what": "python -m ftcbook.book.build into a temporary folder: every chapter "
+                      "executed and rendered, data read from data/ (pipelines not re-run)"}
     art = write_json(args.out / "bench_book.json", result)
     inputs = [Path(__file__), *sorted((ROOT / "chapters").glob("[0-9][0-9]_*.py")),
               *library_sources()]

@@ -3,8 +3,8 @@
 The trial function of :mod:`pipelines.fdi_campaign` (closed loop of the set-membership FDI on the
 first separated circle, every fault scenario of that campaign, ``noise='mixed'``, random initial
 errors, chunks of ``CHUNK`` trials) runs ``N_TRIALS`` trials through
-:class:`ftcbook.book.campaign.CampaignRunner` three ways: in process (``sync``), on a local cluster of
-one process worker and on one of two. Each way runs ``REPEATS`` times on the same runner (best
+:class:`ftcbook.book.campaign.CampaignRunner` three ways: in process (``sync``), on a local cluster
+of one process worker and on one of two. Each way runs ``REPEATS`` times on the same runner (best
 time kept); the cluster's start-up is timed apart. The three must give identical results (same
 seed, same chunks), which is checked. Wall-clock times on a shared machine: a timing artifact,
 never compared by ``make verify``.
@@ -28,13 +28,10 @@ from ftcbook.book.benchmarking import machine_info
 from ftcbook.book.campaign import CampaignRunner
 from ftcbook.book.manifest import library_sources, write_json, write_manifest
 from ftcbook.fdi import example as ex
-from ftcbook.fdi.set_membership_fdi import (
-    circle_reference,
-    fault_error_bound,
-    paper_design,
-    recovery_steps,
-    separation_margins,
-)
+from ftcbook.fdi.design import paper_design
+from ftcbook.fdi.recovery import fault_error_bound, recovery_steps
+from ftcbook.fdi.references import circle_reference
+from ftcbook.fdi.separation import separation_margins
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))

@@ -1,14 +1,14 @@
 """Pipeline: fault campaign for the set-membership FDI of the governor paper (Sec. 2).
 
-Builds the sets of the example (Sec. 4; :func:`ftcbook.fdi.set_membership_fdi.paper_design`,
+Builds the sets of the example (Sec. 4; :func:`ftcbook.fdi.design.paper_design`,
 ``eps = 1e-3``), then runs closed-loop trials of plant, observers, residuals (9), decisions
 ``r^i_k not in R^{i,H}``, switch and delayed feedback (6), with sensor losses (8) injected and
 removed, noise and disturbances at random box vertices or uniform inside (chosen per trial and
 signal), initial errors drawn in the RPI sets. Vectorised over the trials of a chunk (numpy); the
-chunks run on :class:`ftcbook.book.campaign.CampaignRunner` (a local Dask cluster, the scheduler named by
-``FTCBOOK_DASK_SCHEDULER``, or ``sync`` in process), each seeded from (campaign seed, chunk index),
-so the artifact does not depend on the number of workers. Finished chunks are kept under
-``--store`` (default ``build/campaigns/fdi_campaign``) and an interrupted run resumes.
+chunks run on :class:`ftcbook.book.campaign.CampaignRunner` (a local Dask cluster, the scheduler
+named by ``FTCBOOK_DASK_SCHEDULER``, or ``sync`` in process), each seeded from (campaign seed,
+chunk index), so the artifact does not depend on the number of workers. Finished chunks are kept
+under ``--store`` (default ``build/campaigns/fdi_campaign``) and an interrupted run resumes.
 
 * ``separated``: circle of radius 25, 80 steps per turn, four phases; (17) holds at every
   instant for every sensor (checked: :func:`separation_margins` > 0). The guarantee: no false
@@ -21,7 +21,7 @@ so the artifact does not depend on the number of workers. Finished chunks are ke
   healthy again) after repaired faults.
 * ``recovery``: a repaired sensor 1 trusted again after the computed dwell.
 * ``own_set`` / ``lifted_coupling``: variants of ``R^{i,H}`` (module docstring of
-  :mod:`ftcbook.fdi.set_membership_fdi`).
+  :mod:`ftcbook.fdi.design`).
 
     python pipelines/fdi_campaign.py --out data/fdi
 """
@@ -39,24 +39,19 @@ import numpy as np
 from ftcbook.book.campaign import CampaignRunner, add_store_argument
 from ftcbook.book.manifest import library_sources, write_json, write_manifest
 from ftcbook.fdi import example as ex
+from ftcbook.fdi.design import FDIDesign, paper_design
+from ftcbook.fdi.gains import match_printed_gains
 from ftcbook.fdi.lifted import (
     ThetaNotInvertible,
     delayed_loop_spectral_radius,
     require_invertible_theta,
     theta,
 )
-from ftcbook.fdi.set_membership_fdi import (
-    FDIDesign,
-    circle_reference,
-    fault_error_bound,
-    match_printed_gains,
-    obstacle_in_state_plane,
-    paper_design,
-    recovery_steps,
-    score_simulation,
-    separation_margins,
-    simulate_fdi,
-)
+from ftcbook.fdi.recovery import fault_error_bound, recovery_steps
+from ftcbook.fdi.references import circle_reference
+from ftcbook.fdi.scoring import score_simulation
+from ftcbook.fdi.separation import obstacle_in_state_plane, separation_margins
+from ftcbook.fdi.simulation import simulate_fdi
 
 SEED = 2018
 EPS = 1e-3

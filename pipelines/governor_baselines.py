@@ -1,20 +1,21 @@
 """Pipeline: MILP and SCIP baselines for the reference governor (22) with segment exclusion (23).
 
 Governor paper (Stoican et al. 2018), Sec. 3-4, example data (:func:`paper_design`, N = 2,
-Np = 3, 32-facet polygons, margin 1e-2 of :class:`ftcbook.governor.governor.GovernorConfig`):
+Np = 3, 32-facet polygons, margin 1e-2 of :class:`ftcbook.governor.config.GovernorConfig`):
 
-* the shared-face big-M MILP with PWL cost (:func:`ftcbook.governor.baselines.solve_milp`, HiGHS)
+* the shared-face big-M MILP with PWL cost (:func:`ftcbook.governor.milp.solve_milp`, HiGHS)
   in receding horizon over one turn of the circle (200 slow steps, the default of
-  :func:`ftcbook.governor.governor.run_governor`; ``pipelines/governor_run.py`` fixes no other length here);
-* the MILP-seeded dual (:func:`ftcbook.governor.baselines.solve_milp_dual`: the MILP plan as the
+  :func:`ftcbook.governor.runs.run_governor`; ``pipelines/governor_run.py`` fixes no other
+  length here);
+* the MILP-seeded dual (:func:`ftcbook.governor.milp_dual.solve_milp_dual`: the MILP plan as the
   start of the governor's dual NLP) in receding horizon over the same turn;
-* SCIP on the exact nonconvex step (:func:`ftcbook.governor.baselines.solve_scip`) in receding
+* SCIP on the exact nonconvex step (:func:`ftcbook.governor.scip.solve_scip`) in receding
   horizon over the first ``--scip-steps`` steps;
 * the *same* step problems (state, targets, previous point) at the ``--spot`` MILP steps of
   largest cost (distinct cost values: the obstacles and the circle are centrally symmetric, so
   step k + 100 repeats step k) solved by SCIP (global reference optimum) and by the governor's
-  local dual NLP (:meth:`ftcbook.governor.governor.Governor.solve_dual`, started from the targets as
-  the receding run would without a previous plan) and by the MILP-seeded dual, for a
+  local dual NLP (:meth:`ftcbook.governor.reference_governor.Governor.solve_dual`, started from
+  the targets as the receding run would without a previous plan) and by the MILP-seeded dual, for a
   like-for-like comparison.
 
 Outputs in ``--out``: ``baselines.json`` (costs, statuses, certificates, SCIP bounds and gaps --
@@ -33,20 +34,18 @@ import numpy as np
 from tqdm import tqdm
 
 from ftcbook.book.manifest import library_sources, write_json, write_manifest
-from ftcbook.fdi.set_membership_fdi import paper_design
-from ftcbook.governor.baselines import (
-    BaselineRun,
-    BaselineSolution,
-    PWLCost,
-    run_baseline,
-    solve_milp_dual,
-    solve_scip,
-)
-from ftcbook.governor.governor import Governor, GovernorConfig
+from ftcbook.fdi.design import paper_design
+from ftcbook.governor.baseline_runs import BaselineRun, run_baseline
+from ftcbook.governor.baseline_solution import BaselineSolution
+from ftcbook.governor.config import GovernorConfig
+from ftcbook.governor.milp import PWLCost
+from ftcbook.governor.milp_dual import solve_milp_dual
+from ftcbook.governor.reference_governor import Governor
+from ftcbook.governor.scip import solve_scip
 
 ROOT = Path(__file__).resolve().parents[1]
 STEPS_PER_TURN = 200
-"""Slow steps per turn of the circle (default of :func:`ftcbook.governor.governor.run_governor`)."""
+"""Slow steps per turn of the circle (default of :func:`ftcbook.governor.runs.run_governor`)."""
 SCIP_TIME_LIMIT = 60.0
 """Seconds per SCIP step."""
 MILP_TIME_LIMIT = 60.0

@@ -2,20 +2,22 @@
 
 The fast-rate references ``(x_bar, u_bar)`` that :mod:`pipelines.governor_run` produced
 (``data/governor/runs.json``, every method it holds: at least ``pointwise`` and ``dual``) and
-the ideal, ungoverned circle of the same sampling (:func:`ftcbook.governor.governor.circle_slow_reference`
-and :meth:`ftcbook.governor.governor.SlowModel.fast_reference`, as ``governor_run`` builds its
-``ideal_reference``) each drive the closed loop of :func:`ftcbook.fdi.set_membership_fdi.simulate_fdi`
+the ideal, ungoverned circle of the same sampling
+(:func:`ftcbook.governor.slow_model.circle_slow_reference` and
+:meth:`ftcbook.governor.slow_model.SlowModel.fast_reference`, as ``governor_run`` builds its
+``ideal_reference``) each drive the closed loop of :func:`ftcbook.fdi.simulation.simulate_fdi`
 (plant, one observer per sensor, residuals (9), decisions ``r^i_k not in R^{i,H}``, switch,
 delayed feedback (6)) with total sensor losses (8) injected and repaired. As in
 :mod:`pipelines.fdi_campaign`: noise and disturbances at random box vertices or uniform inside
 (``noise='mixed'``, chosen per trial), initial errors drawn in the RPI sets, vectorised over the
 trials of a chunk, and a repaired sensor's observer kept out of the feedback for
-``dwell = max recovery steps + tau - 1`` (:func:`~ftcbook.fdi.set_membership_fdi.recovery_steps`
-over every repaired fault of every reference). Each reference is one campaign of
-:class:`ftcbook.book.campaign.CampaignRunner` (local Dask cluster by default, ``FTCBOOK_DASK_SCHEDULER``
-for a scheduler address or ``sync``), chunk ``c`` seeded from ``(SEED, crc32(name))`` and ``c``:
-the artifact does not depend on the number of workers; finished chunks are kept under ``--store``
-(default ``build/campaigns/governor_fdi_loop``) so an interrupted run resumes.
+``dwell = max recovery steps + tau - 1`` (:func:`~ftcbook.fdi.recovery.recovery_steps` over
+every repaired fault of every reference). Each reference is one campaign of
+:class:`ftcbook.book.campaign.CampaignRunner` (local Dask cluster by default,
+``FTCBOOK_DASK_SCHEDULER`` for a scheduler address or ``sync``), chunk ``c`` seeded from
+``(SEED, crc32(name))`` and ``c``: the artifact does not depend on the number of workers;
+finished chunks are kept under ``--store`` (default ``build/campaigns/governor_fdi_loop``) so an
+interrupted run resumes.
 
 Fault scenarios (per reference): healthy; every sensor alone, lost for 8 or 25 samples, with
 onsets every 25 samples over the turn, plus the onsets whose first entirely faulty window falls
@@ -23,7 +25,7 @@ on an instant where (17) fails for that sensor, and onsets 4 samples earlier sti
 violation falls inside the fault).
 
 Counted per reference (:func:`score_reference`): the fast instants where (17) fails
-(:func:`~ftcbook.fdi.set_membership_fdi.separation_margins` ``<= 0``), false alarms, missed
+(:func:`~ftcbook.fdi.separation.separation_margins` ``<= 0``), false alarms, missed
 detections split by whether (17) holds at that instant for that sensor, *ambiguous* residuals
 (in ``R^{i,H} cap R^{i,F}_k``: the decision cannot tell healthy from faulty), detection delays
 (also split by whether (17) holds at the first entirely faulty window), and the fast
@@ -47,18 +49,12 @@ from tqdm import tqdm
 from ftcbook.book.campaign import CampaignRunner, add_store_argument
 from ftcbook.book.manifest import library_sources, read_json, write_json, write_manifest
 from ftcbook.fdi import example as ex
-from ftcbook.fdi.set_membership_fdi import (
-    FDIDesign,
-    FDISimulation,
-    fault_error_bound,
-    fault_events,
-    paper_design,
-    recovery_steps,
-    score_simulation,
-    separation_margins,
-    simulate_fdi,
-)
-from ftcbook.governor.governor import circle_slow_reference, slow_model
+from ftcbook.fdi.design import FDIDesign, paper_design
+from ftcbook.fdi.recovery import fault_error_bound, recovery_steps
+from ftcbook.fdi.scoring import fault_events, score_simulation
+from ftcbook.fdi.separation import separation_margins
+from ftcbook.fdi.simulation import FDISimulation, simulate_fdi
+from ftcbook.governor.slow_model import circle_slow_reference, slow_model
 from ftcbook.sets.zonotope import Zonotope
 
 SEED = 2018
@@ -198,7 +194,7 @@ def fault_masks(scenarios: list[Scenario], n: int, T: int, S: int, offset: int) 
 
 def batched_recovery_steps(design: FDIDesign, i: int, X0s: Sequence[Zonotope],
                            max_steps: int = 10_000) -> np.ndarray:
-    """:func:`~ftcbook.fdi.set_membership_fdi.recovery_steps` for many sets that differ only by a
+    """:func:`~ftcbook.fdi.recovery.recovery_steps` for many sets that differ only by a
     translation (the same generators), in one pass.
 
     ``fault_error_bound`` of faults of the same sensor and length differ only in their centres
@@ -241,8 +237,8 @@ def dwell_for(design: FDIDesign, references: dict[str, tuple[np.ndarray, np.ndar
               scenarios: dict[str, list[Scenario]]) -> tuple[int, dict[str, dict]]:
     """``max recovery steps + tau - 1`` over every repaired fault of every reference.
 
-    Recovery steps as :func:`~ftcbook.fdi.set_membership_fdi.recovery_steps` of
-    :func:`~ftcbook.fdi.set_membership_fdi.fault_error_bound` (the campaign's rule), computed by
+    Recovery steps as :func:`~ftcbook.fdi.recovery.recovery_steps` of
+    :func:`~ftcbook.fdi.recovery.fault_error_bound` (the campaign's rule), computed by
     :func:`batched_recovery_steps`; the worst fault of each reference is recomputed by
     ``recovery_steps`` itself and must agree.
 
@@ -312,7 +308,7 @@ def event_delays(sim: FDISimulation, separated: np.ndarray, tau: int) -> dict:
     at the first entirely faulty window ``onset + tau - 1``.
 
     An event is detected when a flag of its sensor comes before ``last faulty sample + tau - 1``
-    (the logic of :func:`~ftcbook.fdi.set_membership_fdi.score_simulation`).
+    (the logic of :func:`~ftcbook.fdi.scoring.score_simulation`).
     """
     T = sim.flagged.shape[1]
     ev = fault_events(sim, tau)
@@ -331,7 +327,7 @@ def event_delays(sim: FDISimulation, separated: np.ndarray, tau: int) -> dict:
 
 def score_batch(design: FDIDesign, sim: FDISimulation, xbar: np.ndarray,
                 separated: np.ndarray) -> tuple[dict, dict[str, np.ndarray]]:
-    """:func:`~ftcbook.fdi.set_membership_fdi.score_simulation` plus ambiguity counts, delays split
+    """:func:`~ftcbook.fdi.scoring.score_simulation` plus ambiguity counts, delays split
     by (17), and per-instant counts (arrays (T, S) summed over trials)."""
     tau = design.tau
     Bt, T, S = sim.flagged.shape

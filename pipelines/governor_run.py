@@ -2,7 +2,7 @@
 
 One full turn of the ideal reference of Sec. 4 (radius 25) at the slow rate ``N Delta`` with
 ``N = 2``, ``Np = 3``, ``|u| <= 10``, ``|x| <= 50``, ``Q = R = I``
-(:mod:`ftcbook.governor.governor`).
+(:mod:`ftcbook.governor.reference_governor`).
 
 Spacing of the reference points: the paper does not print it. We take 200 slow steps per turn
 (400 fast samples, the circle that :mod:`pipelines.fdi_campaign` calls ``violated``): on it the
@@ -16,13 +16,13 @@ Methods: ``pointwise`` (22c)-(20) at the slow samples (sequential facet QP, Clar
 ``dual_remark6`` the same with the obstacles enlarged (Remark 6) by 0.05 (a few times the
 inter-sample deviations measured near the obstacles), ``dual_remark6_max`` by 1.25 times the
 largest deviation measured anywhere in the ``dual`` run (the a priori bound of
-:func:`ftcbook.governor.governor.curvature_bound` is recorded too: over the whole input box it is far
-larger than the obstacles). Every step is certified independently of the solvers against the
-exact obstacles (:func:`ftcbook.governor.governor.certify_run`).
+:func:`ftcbook.governor.curvature.curvature_bound` is recorded too: over the whole input box it is
+far larger than the obstacles). Every step is certified independently of the solvers against the
+exact obstacles (:func:`ftcbook.governor.certificate.certify_run`).
 
 ``mpcc_scholtes`` and ``mpcc_snopt`` are the paper's own route (27): each LP (25) replaced by its
 KKT conditions, an MPCC on the same 32-gons, solved by Scholtes' relaxation under IPOPT and by
-SNOPT with exact complementarity (:mod:`ftcbook.mpcc.mpcc`; Scholtes ends with the active-set polish
+SNOPT with exact complementarity (:mod:`ftcbook.mpcc`; Scholtes ends with the active-set polish
 when its last stage misses the tolerance), over the whole turn like the other methods (about
 1.7 s a Scholtes step: the longest part of this pipeline). ``timing_comparison`` gives the ratio
 of median solve times MPCC / dual over the same steps.
@@ -49,15 +49,12 @@ import numpy as np
 
 from ftcbook.book.manifest import library_sources, write_json, write_manifest
 from ftcbook.fdi import example as ex
-from ftcbook.fdi.set_membership_fdi import paper_design, separation_margins
-from ftcbook.governor.governor import (
-    GovernorConfig,
-    GovernorRun,
-    circle_slow_reference,
-    curvature_bound,
-    run_governor,
-    slow_model,
-)
+from ftcbook.fdi.design import paper_design
+from ftcbook.fdi.separation import separation_margins
+from ftcbook.governor.config import GovernorConfig
+from ftcbook.governor.curvature import curvature_bound
+from ftcbook.governor.runs import GovernorRun, run_governor
+from ftcbook.governor.slow_model import circle_slow_reference, slow_model
 
 STEPS_PER_TURN = 200
 """Slow steps per turn of the ideal circle (one turn is run)."""

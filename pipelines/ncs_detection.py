@@ -1,9 +1,10 @@
 """Pipeline: detection performance of the NCS FDI observer under measurement noise.
 
 The paper (Zheng, Fang, Wang & Li; example of Sec. 5) simulates its residual without measurement
-noise. Here the reconstructed example (:func:`example_plant`, tau = 1) runs with a uniform random
-disturbance ``d in [-1, 1]``, Gaussian noise of standard deviation ``sigma`` on both outputs and a
-step fault (sensor or actuator, amplitude ``AMPLITUDE``) from sample ``K_FAULT``. Two observers:
+noise. Here the reconstructed example (:func:`ftcbook.ncs.example.example_plant`, tau = 1) runs
+with a uniform random disturbance ``d in [-1, 1]``, Gaussian noise of standard deviation ``sigma``
+on both outputs and a step fault (sensor or actuator, amplitude ``AMPLITUDE``) from sample
+``K_FAULT``. Two observers:
 
 * ``decoupled``: Q = [1, -1] and F by left-eigenvector assignment (free eigenvalue 0.3), so
   ``G_rd = 0`` (:func:`ftcbook.ncs.eigenstructure.decoupled_observer`);
@@ -15,12 +16,13 @@ Reported per threshold: the per-sample false-alarm rate before the fault, the pr
 least one false alarm in the ``K_FAULT - K_SETTLE`` healthy samples, the detection probability
 within the horizon and the mean detection delay (samples after the fault onset, plus the tau
 samples the residual waits for ``y(k)``). Each (sigma, fault) case is a campaign of
-:class:`ftcbook.book.campaign.CampaignRunner` (local Dask cluster by default, ``FTCBOOK_DASK_SCHEDULER``
-for a scheduler address or ``sync``): chunks of ``CHUNK`` runs, vectorised over the runs, chunk
-``c`` seeded from ``(SEED, crc32(case))`` and ``c``, each returning integer counts summed in run
-order, so the artifact does not depend on the number of workers. The batch simulator is checked
-against :func:`ftcbook.ncs.observer.simulate` on the first run of every case. Finished chunks are
-kept under ``--store`` (default ``build/campaigns/ncs_detection``).
+:class:`ftcbook.book.campaign.CampaignRunner` (local Dask cluster by default,
+``FTCBOOK_DASK_SCHEDULER`` for a scheduler address or ``sync``): chunks of ``CHUNK`` runs,
+vectorised over the runs, chunk ``c`` seeded from ``(SEED, crc32(case))`` and ``c``, each
+returning integer counts summed in run order, so the artifact does not depend on the number of
+workers. The batch simulator is checked against :func:`ftcbook.ncs.observer.simulate` on the
+first run of every case. Finished chunks are kept under ``--store`` (default
+``build/campaigns/ncs_detection``).
 
     python pipelines/ncs_detection.py --out data/ncs
 """
@@ -40,6 +42,7 @@ from ftcbook.book.campaign import CampaignRunner, add_store_argument
 from ftcbook.book.manifest import library_sources, write_json, write_manifest
 from ftcbook.ncs import observer as no
 from ftcbook.ncs.eigenstructure import decoupled_observer
+from ftcbook.ncs.example import example_plant, stabilising_feedback
 
 ROOT = Path(__file__).resolve().parents[1]
 INPUTS = [Path(__file__), *library_sources()]
@@ -57,13 +60,6 @@ TAU = 1
 FREE_EIGENVALUE = 0.3
 
 
-def example_plant() -> no.SampledPlant:
-    """The reconstructed example of Sec. 5 (chapter 3, Sec. 2): f = (sensor, actuator)."""
-    A = np.ones((2, 2))
-    return no.sample_plant(A, [[1.0], [0.0]], [[1.0], [1.0]], [[0.0, 1.0], [0.0, 0.0]],
-                           np.eye(2), [[0.0, 0.0], [1.0, 0.0]], 1.0)
-
-
 def observers(plant: no.SampledPlant) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """``name -> (Q, F)`` for the two observers compared."""
     Q = np.array([[1.0, -1.0]])
@@ -71,11 +67,6 @@ def observers(plant: no.SampledPlant) -> dict[str, tuple[np.ndarray, np.ndarray]
     G = plant.C @ np.linalg.inv(plant.Phi)
     F_plain = place_poles(plant.Phi.T, G.T, [0.3, 0.35]).gain_matrix.T
     return {"decoupled": (Q, dec.F), "not_decoupled": (Q, F_plain)}
-
-
-def controller(plant: no.SampledPlant) -> np.ndarray:
-    """State feedback ``u = -K_c xhat`` (eigenvalues 0.5, 0.6): the plant is open-loop unstable."""
-    return place_poles(plant.Phi, plant.Gamma, [0.5, 0.6]).gain_matrix
 
 
 def batch_residual(plant: no.SampledPlant, Q, F, Kc, d, f, v) -> np.ndarray:
@@ -159,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     plant = example_plant()
     obs = observers(plant)
-    Kc = controller(plant)
+    Kc = stabilising_feedback(plant)   # eigenvalues 0.5, 0.6 (the plant is open-loop unstable)
     result = {"runs": RUNS, "horizon": K, "fault_at": K_FAULT, "settle": K_SETTLE,
               "amplitude": AMPLITUDE, "tau": TAU, "thresholds": THRESHOLDS,
               "free_eigenvalue": FREE_EIGENVALUE, "disturbance": "uniform [-1, 1]",

@@ -1,6 +1,6 @@
 """Pipeline: set-point re-planning on the simulated robot — Hamiltonian loop against the optimum.
 
-For the case study of thesis Sec. 5.3 (:func:`ftcbook.replanning.setpoint_replanning.case_study`) computes
+For the case study of thesis Sec. 5.3 (:func:`ftcbook.replanning.problem.case_study`) computes
 J (eq. 5.47) without re-planning; with the printed stationarity update (5.37) swept over the
 horizon; with the complete stationarity condition by a fixed-step sweep and by a quasi-Newton
 sweep (both from the costates of eq. 5.35); online by the receding-horizon loop; and at the
@@ -27,10 +27,13 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-import ftcbook.replanning.setpoint_replanning as sr  # noqa: E402
 from ftcbook.book.benchmarking import machine_info  # noqa: E402
 from ftcbook.book.manifest import library_sources, write_json, write_manifest  # noqa: E402
 from ftcbook.replanning.holonomic_robot import RIM_SPEED_LIMIT  # noqa: E402
+from ftcbook.replanning.nlp import nlp_optimum  # noqa: E402
+from ftcbook.replanning.problem import ReplanningProblem, case_study  # noqa: E402
+from ftcbook.replanning.receding_horizon import receding_horizon  # noqa: E402
+from ftcbook.replanning.sweeps import SweepDidNotConverge, sweep, sweep_quasi_newton  # noqa: E402
 
 SEED = 0
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,21 +52,21 @@ def timed(fn):
     return out, time.perf_counter() - t0
 
 
-def thesis_update(problem: sr.ReplanningProblem) -> dict:
+def thesis_update(problem: ReplanningProblem) -> dict:
     """The printed update (5.37), at full step and relaxed; record where it stops."""
     out = {}
     for relaxation in (1.0, 0.1, 0.01):
         try:
-            res = sr.sweep(problem, update="thesis", relaxation=relaxation, max_iter=500)
+            res = sweep(problem, update="thesis", relaxation=relaxation, max_iter=500)
             out[str(relaxation)] = {"converged": True, "iterations": res.iterations,
                                     "cost": res.cost}
-        except sr.SweepDidNotConverge as err:
+        except SweepDidNotConverge as err:
             out[str(relaxation)] = {"converged": False, "iterations": err.iterations,
                                     "message": str(err), "history": err.history[:5]}
     return out
 
 
-def run_case(problem: sr.ReplanningProblem, full: bool) -> tuple[dict, dict]:
+def run_case(problem: ReplanningProblem, full: bool) -> tuple[dict, dict]:
     """All methods on one problem: deterministic results and times per outer step."""
     ns = problem.n_slow
     zero = np.zeros((ns, problem.axes))
@@ -73,31 +76,31 @@ def run_case(problem: sr.ReplanningProblem, full: bool) -> tuple[dict, dict]:
     times: dict = {}
     with np.errstate(all="ignore"):
         res["thesis_update"] = thesis_update(problem)
-    qn, t = timed(lambda: sr.sweep_quasi_newton(problem))
+    qn, t = timed(lambda: sweep_quasi_newton(problem))
     res["sweep"] = {"cost": qn.cost, "iterations": qn.iterations,
                     "evaluations": len(qn.history), "residual": qn.residual, "dr": qn.dr,
                     "history": qn.history}
     times["sweep"] = t / ns
-    rh, t = timed(lambda: sr.receding_horizon(problem, window=WINDOW))
+    rh, t = timed(lambda: receding_horizon(problem, window=WINDOW))
     res["receding"] = {"cost": rh.cost, "fallbacks": rh.fallbacks, "window": WINDOW,
                        "dr": rh.dr, "e1": rh.rollout.e1}
     times["receding"] = float(np.median(rh.step_seconds))
     times["receding_max"] = float(np.max(rh.step_seconds))
-    rc = sr.receding_horizon(problem, window=WINDOW, compiled=True)
+    rc = receding_horizon(problem, window=WINDOW, compiled=True)
     res["receding_compiled"] = {"cost": rc.cost, "fallbacks": rc.fallbacks,
                                 "same_as_numpy": bool(np.allclose(rc.dr, rh.dr, atol=1e-6))}
     times["receding_compiled"] = float(np.median(rc.step_seconds))
     times["receding_compiled_max"] = float(np.max(rc.step_seconds))
-    nlp, t = timed(lambda: sr.nlp_optimum(problem))
+    nlp, t = timed(lambda: nlp_optimum(problem))
     res["nlp"] = {"cost": nlp.cost, "iterations": nlp.iterations, "dr": nlp.dr,
                   "cost_per_axis": problem.cost(nlp.dr, per_axis=True)}
     times["nlp"] = t / ns
-    warm = sr.nlp_optimum(problem, dr0=qn.dr)   # a second start: is IPOPT's optimum local?
+    warm = nlp_optimum(problem, dr0=qn.dr)   # a second start: is IPOPT's optimum local?
     res["nlp"]["cost_from_sweep_start"] = warm.cost
     for key in ("sweep", "receding", "receding_compiled"):
         res[key]["gap_to_nlp_percent"] = 100 * (res[key]["cost"] / nlp.cost - 1)
     if full:
-        lim, t = timed(lambda: sr.nlp_optimum(problem, speed_limit=RIM_SPEED_LIMIT))
+        lim, t = timed(lambda: nlp_optimum(problem, speed_limit=RIM_SPEED_LIMIT))
         res["nlp_speed_limited"] = {"cost": lim.cost, "iterations": lim.iterations,
                                     "dr": lim.dr, "speed_limit": RIM_SPEED_LIMIT}
         times["nlp_speed_limited"] = t / ns
@@ -105,11 +108,11 @@ def run_case(problem: sr.ReplanningProblem, full: bool) -> tuple[dict, dict]:
         for label, tau in (("guarded", GUARD_TAU), ("exact", None)):
             try:
                 with np.errstate(all="ignore"):
-                    fs = sr.sweep(problem, update="gradient", relaxation=0.5, tau=tau,
+                    fs = sweep(problem, update="gradient", relaxation=0.5, tau=tau,
                                   max_iter=FIXED_STEP_ITER)
                 res["fixed_step"][label] = {"converged": True, "iterations": fs.iterations,
                                             "history": fs.history}
-            except sr.SweepDidNotConverge as err:
+            except SweepDidNotConverge as err:
                 res["fixed_step"][label] = {"converged": False, "iterations": err.iterations,
                                             "residual": err.residual, "history": err.history}
     else:
@@ -132,7 +135,7 @@ def main(argv: list[str] | None = None) -> None:
                     "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS")}
     t_start = time.perf_counter()
     for name, size, period in tqdm(cases, desc="replanning cases"):
-        problem = sr.case_study(size=size, period=period, seed=SEED)
+        problem = case_study(size=size, period=period, seed=SEED)
         res, times = run_case(problem, full=name == "main")
         res.update(size=size)
         results["cases"][name] = res

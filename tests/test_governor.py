@@ -6,29 +6,30 @@ import numpy as np
 import pytest
 
 from ftcbook.fdi import example as ex
-from ftcbook.fdi.set_membership_fdi import paper_design
-from ftcbook.governor import governor as gv
-from ftcbook.governor.governor import (
-    Governor,
-    GovernorConfig,
-    HeldWindowError,
+from ftcbook.fdi.design import paper_design
+from ftcbook.governor import mpcc_route, pointwise, study
+from ftcbook.governor.certificate import certify_run
+from ftcbook.governor.config import GovernorConfig, Plan
+from ftcbook.governor.obstacles import (
     ObstacleOriginError,
     Polytope,
-    certify_run,
+    polytope_vertices,
+    require_origin_inside,
+)
+from ftcbook.governor.reference_governor import Governor
+from ftcbook.governor.runs import fallback_step, run_governor
+from ftcbook.governor.segment_lp import dual_certificate_holds, segment_dual_lp, segment_lp
+from ftcbook.governor.slow_model import (
+    HeldWindowError,
     circle_slow_reference,
-    dual_certificate_holds,
-    fallback_step,
     held_window_error,
     mapped_point_matrices,
     mapped_points,
-    polytope_vertices,
-    require_origin_inside,
-    run_governor,
-    segment_dual_lp,
-    segment_lp,
     slow_model,
 )
-from ftcbook.mpcc import mpcc
+from ftcbook.governor.step import constrained_segments, step_problem, tracking_cost
+from ftcbook.mpcc.result import MPCCSolveError
+from ftcbook.mpcc.snopt_lcc import solve_snopt_lcc
 
 
 @pytest.fixture(scope="module")
@@ -167,7 +168,7 @@ def test_infeasible_step_and_fallback(design, monkeypatch):
     def failing(self, method, *args, **kwargs):
         calls["n"] += 1
         if calls["n"] >= 3:
-            return gv.Plan("infeasible", None, None, float("nan"), 0.0, "test", "forced")
+            return Plan("infeasible", None, None, float("nan"), 0.0, "test", "forced")
         return original(self, method, *args, **kwargs)
 
     monkeypatch.setattr(Governor, "solve", failing)
@@ -253,10 +254,10 @@ def test_mpcc_failure_falls_back(design, near_obstacle_step, monkeypatch):
     gov, (x0, r_x, r_u), kw = near_obstacle_step
 
     def fail(*args, **kwargs):
-        raise gv.MPCCSolveError("scholtes", 0, "forced", 1e-4, "test")
+        raise MPCCSolveError("scholtes", 0, "forced", 1e-4, "test")
 
-    monkeypatch.setattr(gv, "solve_scholtes", fail)
-    monkeypatch.setattr(gv, "solve_snopt_lcc", fail)
+    monkeypatch.setattr(mpcc_route, "solve_scholtes", fail)
+    monkeypatch.setattr(mpcc_route, "solve_snopt_lcc", fail)
     for method in ("mpcc_scholtes", "mpcc_snopt"):
         plan = gov.solve(method, x0, r_x, r_u, **kw)
         assert plan.status == "segment_qp" and plan.solver == "clarabel"
@@ -264,16 +265,74 @@ def test_mpcc_failure_falls_back(design, near_obstacle_step, monkeypatch):
         lam = _segment_lambdas(design, gov, x0, plan.U, kw["xi_prev"], exact=False)
         assert lam.min() >= 1 + gov.config.margin - 1e-6
     # an accepted MPCC point that the LP (25) check rejects is not used either
-    orig = gv.Governor._segments_clear
-    monkeypatch.setattr(gv.Governor, "_segments_clear", lambda self, *a: 1.0)
-    monkeypatch.setattr(gv, "solve_snopt_lcc", mpcc.solve_snopt_lcc)
+    orig = mpcc_route.segments_clear
+    monkeypatch.setattr(mpcc_route, "segments_clear", lambda *a: 1.0)
+    monkeypatch.setattr(mpcc_route, "solve_snopt_lcc", solve_snopt_lcc)
     plan = gov.solve("mpcc_snopt", x0, r_x, r_u, **kw)
     assert plan.status == "segment_qp" and "LP (25) check" in plan.detail
-    monkeypatch.setattr(gv.Governor, "_segments_clear", orig)
+    monkeypatch.setattr(mpcc_route, "segments_clear", orig)
     # no segment QP either: 'infeasible', and run_governor applies the shifted plan
-    monkeypatch.setattr(gv.Governor, "_facet_qp", lambda self, *a: (
-        gv.Plan("infeasible", None, None, float("nan"), 0.0, "clarabel", "forced QP"), []))
+    monkeypatch.setattr(pointwise, "facet_qp", lambda *a: (
+        Plan("infeasible", None, None, float("nan"), 0.0, "clarabel", "forced QP"), []))
     plan = gov.solve("mpcc_scholtes", x0, r_x, r_u, **kw)
     assert plan.status == "infeasible" and plan.U is None and "forced QP" in plan.detail
     with pytest.raises(ValueError, match="solver"):
         gov.solve_mpcc(x0, r_x, r_u, solver="knitro")
+
+
+def test_step_problem_shares_the_governors_model_cost_and_segments(design):
+    gov = Governor(design)
+    R, Ur = circle_slow_reference(gov.model, T=10)
+    U = Ur[1:4] + 0.1
+    xi_prev = mapped_points(design, gov.model, R[0], Ur[0])
+    step = step_problem(gov, R[1], R[2:5], Ur[1:4], xi_prev, Ur[0])
+    assert constrained_segments(3, True) == [(-1, 0), (0, 1), (1, 2)]
+    assert constrained_segments(3, False) == [(0, 1), (1, 2)]
+    assert constrained_segments(1, False) == [(0, 0)]
+    assert step.segments() == constrained_segments(3, True)
+    X = gov.model.simulate(R[1], U)
+    np.testing.assert_array_equal(step.states(U), X)
+    np.testing.assert_array_equal(step.mapped(U), mapped_points(design, gov.model, X[:-1], U))
+    np.testing.assert_array_equal(step.point(-1, 2, step.mapped(U)), xi_prev[2])
+    by_hand = np.sum((X[1:] - R[2:5]) ** 2) + np.sum((U - Ur[1:4]) ** 2)
+    assert step.cost(U) == pytest.approx(by_hand, rel=1e-14)
+    assert gov.cost(R[1], U, R[2:5], Ur[1:4]) == step.cost(U)
+    assert tracking_cost(gov.model, R[1], U, R[2:5], Ur[1:4], 2.0, 0.0) == pytest.approx(
+        2 * np.sum((X[1:] - R[2:5]) ** 2), rel=1e-14)
+    assert step.level == 1 + gov.config.margin and step.obstacles == gov.obstacles
+    with pytest.raises(ValueError, match="expected x0"):
+        step_problem(gov, R[1], R[2:4], Ur[1:3])
+
+
+def test_study_rows_on_small_artifacts(design, model):
+    chk = study.slow_model_check(design, model)
+    assert chk["slow_gap"] < 1e-9 and chk["window_error"] < 1e-10
+    summary = {"steps": 2, "certified_steps": 1, "corner_cuts": 1, "failures": 0,
+               "total_cost": 3.5}
+    runs = {"settings": {"rate_bound": 0.5, "mpcc_steps": 2},
+            "runs": {k: {"summary": summary, "records": [{"cost": 1.0, "polished": k == "dual"},
+                                                         {"cost": 2.0, "polished": True}]}
+                     for k in study.RUN_LABELS}}
+    runs["runs"]["mpcc_scholtes"]["summary"] = {**summary, "statuses": {"optimal": 2}}
+    timing = {k: {"per_step": [0.001, 0.003]} for k in study.RUN_LABELS}
+    timing["mpcc_scholtes"] = {"per_step": [0.02, 0.02]}
+    steps = [{"certified": True, "corner_cut": False, "status": "optimal", "cost": 1.5},
+             {"certified": False, "corner_cut": True, "status": "time_limit", "cost": 2.0}]
+    base = {k: {"steps": steps} for k in study.BASELINE_LABELS}
+    base_t = {k: [{"solve_time": 0.01}, {"solve_time": 0.03}] for k in study.BASELINE_LABELS}
+    rows = study.method_rows(runs, timing, base, base_t)
+    assert len(rows) == 9 and rows[4]["method"].endswith("≤ 0.5")
+    assert rows[0]["solve time median / p95 / max"] == "2.0 / 2.9 / 3 ms"
+    assert (rows[-1]["certified"], rows[-1]["corner cuts"], rows[-1]["failures"],
+            rows[-1]["total cost"]) == (1, 1, 1, 3.5)
+    mc = study.mpcc_comparison(runs, timing)
+    assert mc["speed"]["mpcc_scholtes"] == pytest.approx(10.0)
+    assert (mc["cost_dual"], mc["polished"]) == (3.0, 1)
+    spot = {"spot": [{"nlp_over_scip": 1.1, "milp_over_scip": 1.2, "milp_dual_over_scip": 1.0}]}
+    gaps = study.spot_gaps(spot)
+    assert gaps["nlp"] == pytest.approx([0.1]) and gaps["seeded"] == [0.0]
+    loop = {"summary": {"dual": {"violating_instants": 4, "trials": 10, "false_alarms": 0,
+                                 "missed_where_separated": 0, "missed_where_not_separated": 3,
+                                 "max_delay_separated": 1}}}
+    row = study.fdi_loop_rows(loop)[0]
+    assert row["missed (where (17) holds / fails)"] == "0 / 3" and row["trials"] == 10

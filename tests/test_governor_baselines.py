@@ -7,26 +7,18 @@ import pytest
 from scipy.optimize import linprog
 from scipy.spatial import HalfspaceIntersection
 
-from ftcbook.fdi.set_membership_fdi import paper_design
-from ftcbook.governor.baselines import (
-    PWLCost,
-    StepProblem,
-    facet_choice_ok,
-    min_gauge_on_segment,
-    run_baseline,
-    solve_milp,
-    solve_milp_dual,
-    solve_scip,
-    solve_step,
-    step_problem,
-)
-from ftcbook.governor.governor import (
-    Governor,
-    GovernorConfig,
-    ObstacleOriginError,
-    Polytope,
-    segment_lp,
-)
+from ftcbook.fdi.design import paper_design
+from ftcbook.governor import milp_dual
+from ftcbook.governor.baseline_runs import run_baseline, solve_step
+from ftcbook.governor.baseline_solution import BaselineSolution
+from ftcbook.governor.config import GovernorConfig
+from ftcbook.governor.milp import PWLCost, facet_choice_ok, solve_milp
+from ftcbook.governor.milp_dual import solve_milp_dual
+from ftcbook.governor.obstacles import ObstacleOriginError, Polytope
+from ftcbook.governor.reference_governor import Governor
+from ftcbook.governor.scip import solve_scip
+from ftcbook.governor.segment_lp import min_gauge_on_segment, segment_lp
+from ftcbook.governor.step import StepProblem, step_problem
 
 pytest.importorskip("pyscipopt")
 
@@ -55,7 +47,7 @@ def toy(design, Np: int, sensors: tuple[int, ...] = (0,), gauge: float = 1.6) ->
                                                                       strict=True)])
     xi_prev[i0] = -xi_star
     full = step_problem(gov, x0, np.array(X[1:]), r_u, xi_prev)
-    return StepProblem(full.A_slow, full.B_slow, tuple(full.theta[i] for i in sensors),
+    return StepProblem(full.model, tuple(full.theta[i] for i in sensors),
                        tuple(full.phi[i] for i in sensors),
                        tuple(full.obstacles[i] for i in sensors), full.x0, full.r_x, full.r_u,
                        full.xi_prev[list(sensors)], None, full.u_bound, full.x_bound, full.Q,
@@ -144,7 +136,7 @@ def _brute(p: StepProblem, u1: np.ndarray, u2: np.ndarray) -> tuple[float, np.nd
     """Best grid plan of a 1-step, 1-obstacle problem; exclusion by the separating-axis test
     (facet normals and the segment normal) against the polygon scaled by ``1 + margin``."""
     U = np.stack(np.meshgrid(u1, u2, indexing="ij"), axis=-1).reshape(-1, 2)
-    x1 = p.x0 @ p.A_slow.T + U @ p.B_slow.T
+    x1 = p.x0 @ p.model.A_slow.T + U @ p.model.B_slow.T
     cost = p.Q * np.sum((x1 - p.r_x[0]) ** 2, axis=1) + p.R * np.sum((U - p.r_u[0]) ** 2, axis=1)
     P = p.obstacles[0]
     a = p.xi_prev[0]
@@ -187,12 +179,12 @@ def test_run_baseline_short(design):
 def test_bad_input(design):
     p = toy(design, Np=1)
     with pytest.raises(ObstacleOriginError):
-        StepProblem(p.A_slow, p.B_slow, p.theta, p.phi,
+        StepProblem(p.model, p.theta, p.phi,
                     (Polytope(p.obstacles[0].H, -p.obstacles[0].h),), p.x0, p.r_x, p.r_u)
     with pytest.raises(ValueError):
-        StepProblem(p.A_slow, p.B_slow, p.theta, p.phi, p.obstacles, p.x0[:1], p.r_x, p.r_u)
+        StepProblem(p.model, p.theta, p.phi, p.obstacles, p.x0[:1], p.r_x, p.r_u)
     with pytest.raises(ValueError):
-        StepProblem(p.A_slow, p.B_slow, p.theta, p.phi, p.obstacles, p.x0, p.r_x,
+        StepProblem(p.model, p.theta, p.phi, p.obstacles, p.x0, p.r_x,
                     p.r_u, xi_prev=np.zeros((2, 2)))
     with pytest.raises(ValueError):
         solve_step("gurobi", p)
@@ -208,7 +200,7 @@ def test_bad_input(design):
 
 def test_previous_point_inside_is_infeasible(design):
     p = toy(design, Np=1)
-    q = StepProblem(p.A_slow, p.B_slow, p.theta, p.phi, p.obstacles, p.x0, p.r_x, p.r_u,
+    q = StepProblem(p.model, p.theta, p.phi, p.obstacles, p.x0, p.r_x, p.r_u,
                     xi_prev=np.zeros((1, 2)))
     assert solve_milp(q).status == "infeasible"
     assert solve_scip(q, time_limit=10.0).status == "infeasible"
@@ -217,13 +209,11 @@ def test_previous_point_inside_is_infeasible(design):
 def test_milp_seeded_dual_runs_alone_without_a_milp_plan(design, monkeypatch):
     """Where the conservative MILP has no plan, the dual NLP's own plan is used (or the MILP's
     status is passed on when that fails too)."""
-    import ftcbook.governor.baselines as gb
-
     p = toy(design, Np=2, sensors=(0, 1, 2))
     gov = Governor(design, GovernorConfig(Np=2))
     real = solve_milp(p)
-    none = gb.BaselineSolution(**{**real.__dict__, "status": "infeasible", "U": None, "X": None})
-    monkeypatch.setattr(gb, "solve_milp", lambda *a, **k: none)
+    none = BaselineSolution(**{**real.__dict__, "status": "infeasible", "U": None, "X": None})
+    monkeypatch.setattr(milp_dual, "solve_milp", lambda *a, **k: none)
     md = solve_milp_dual(p, gov)
     alone = gov.solve_dual(p.x0, p.r_x, p.r_u, xi_prev=p.xi_prev, u_prev=p.u_prev)
     assert md.solver == "ipopt" and md.success

@@ -9,13 +9,10 @@ import numpy as np
 import pytest
 
 from ftcbook.fdi import example as ex
-from ftcbook.fdi.set_membership_fdi import (
-    circle_reference,
-    fault_error_bound,
-    paper_design,
-    recovery_steps,
-    separation_margins,
-)
+from ftcbook.fdi.design import paper_design
+from ftcbook.fdi.recovery import fault_error_bound, recovery_steps
+from ftcbook.fdi.references import circle_reference
+from ftcbook.fdi.separation import separation_margins
 
 PIPELINE = Path(__file__).resolve().parents[1] / "pipelines" / "governor_fdi_loop.py"
 TAU = ex.TAU

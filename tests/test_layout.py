@@ -28,16 +28,7 @@ def test_no_code_repeated_in_the_library():
 
 def test_machinery_apart_from_the_methods():
     """Methods may import the book's machinery only to validate input (ftcbook.book.checks)."""
-    offenders = []
-    for p in (ROOT / "lib" / "ftcbook").rglob("*.py"):
-        if p.parent.name == "book":
-            continue
-        for line in p.read_text().splitlines():
-            s = line.strip()
-            if s.startswith(("from ftcbook.book", "import ftcbook.book")) and \
-                    not s.startswith("from ftcbook.book.checks import"):
-                offenders.append(f"{p.relative_to(ROOT)}: {s}")
-    assert not offenders, offenders
+    assert layout.machinery_imports() == []
 
 
 @pytest.mark.parametrize("path", CHAPTERS, ids=[p.stem for p in CHAPTERS])
@@ -64,3 +55,6 @@ def test_the_measures_see_what_they_measure(tmp_path):
     chapter.write_text("# %% [markdown]\n# # T\n# > s\n\n# %%\n" + "x = 1\n" * 30)
     shape = layout.chapter_shape(chapter)
     assert (shape.prose_lines, shape.code_lines, shape.longest_cell) == (2, 30, 30)
+    (pkg / "c.py").write_text("from ftcbook.book.tables import show_table\n"
+                              "from ftcbook.book.checks import as_batch\n")
+    assert layout.machinery_imports(pkg) == ["c.py: from ftcbook.book.tables import show_table"]

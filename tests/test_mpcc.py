@@ -13,14 +13,11 @@ import numpy as np
 import pytest
 from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 
-from ftcbook.mpcc.mpcc import (
-    MPCC,
-    MPCCSolveError,
-    build_lcc_program,
-    solve_penalty,
-    solve_scholtes,
-    solve_snopt_lcc,
-)
+from ftcbook.mpcc.penalty import solve_penalty
+from ftcbook.mpcc.program import MPCC
+from ftcbook.mpcc.result import MPCCSolveError
+from ftcbook.mpcc.scholtes import solve_scholtes
+from ftcbook.mpcc.snopt_lcc import build_lcc_program, solve_snopt_lcc
 
 OBJ_TOL = 1e-5
 COMP_TOL = 1e-6

@@ -6,35 +6,34 @@ import numpy as np
 import pytest
 
 from ftcbook.fdi import example as ex
+from ftcbook.fdi.design import FDIDesign, design_fdi, paper_design
+from ftcbook.fdi.gains import match_printed_gains, paper_observer_gains
 from ftcbook.fdi.lifted import ThetaNotInvertible, UnobservablePair, UnstableDelayedLoop, theta
-from ftcbook.fdi.set_membership_fdi import (
-    FDIDesign,
-    Membership,
-    box_noise,
+from ftcbook.fdi.membership import Membership
+from ftcbook.fdi.recovery import fault_error_bound, recovery_steps
+from ftcbook.fdi.references import (
     circle_reference,
-    design_fdi,
-    fault_error_bound,
+    reference_from_inputs,
+    require_nominal_reference,
+    setpoint_reference,
+)
+from ftcbook.fdi.residuals import (
     fault_flags,
-    fault_mask,
     faulty_residual_set,
-    match_printed_gains,
+    reference_output,
+    residual,
+    select_estimator,
+)
+from ftcbook.fdi.scoring import score_simulation
+from ftcbook.fdi.separation import (
     obstacle_halfspaces,
     obstacle_in_state_plane,
-    paper_design,
-    paper_observer_gains,
-    recovery_steps,
-    reference_from_inputs,
-    reference_output,
-    require_nominal_reference,
-    residual,
-    score_simulation,
-    select_estimator,
     separation_holds,
     separation_margins,
-    setpoint_reference,
-    simulate_fdi,
     state_plane_point,
 )
+from ftcbook.fdi.signals import box_noise, fault_mask
+from ftcbook.fdi.simulation import simulate_fdi
 from ftcbook.sets.zonotope import Zonotope
 
 TAU = ex.TAU

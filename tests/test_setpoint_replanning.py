@@ -3,16 +3,19 @@
 import numpy as np
 import pytest
 
-from ftcbook.replanning import setpoint_replanning as sr
 from ftcbook.replanning.discrete_tsm import DiscreteTSM
 from ftcbook.replanning.holonomic_robot import HolonomicRobot, input_uncertainty, simulate
+from ftcbook.replanning.nlp import NLPFailed, compiled_oracle, nlp_optimum
+from ftcbook.replanning.problem import R_STAR, ReplanningProblem, case_study
+from ftcbook.replanning.receding_horizon import receding_horizon
+from ftcbook.replanning.sweeps import SweepDidNotConverge, sweep, sweep_quasi_newton
 
 TSM = DiscreteTSM()
 
 
 def small_problem(n=90, period=10, size=1.0, seed=0):
     d1, d2 = input_uncertainty(n, size, seed)
-    return sr.ReplanningProblem(TSM, np.array([[-1.0, -0.6], [0.0, 0.0]]), d1, d2, period)
+    return ReplanningProblem(TSM, np.array([[-1.0, -0.6], [0.0, 0.0]]), d1, d2, period)
 
 
 @pytest.mark.parametrize("period", [1, 10, 7])
@@ -31,41 +34,41 @@ def test_costate_gradient_matches_finite_differences(period):
 
 
 def test_rollout_equals_the_robot_driven_by_the_controller():
-    pb = sr.case_study(size=1.5)
+    pb = case_study(size=1.5)
     rng = np.random.default_rng(4)
     dr = 0.1 * rng.standard_normal((pb.n_slow, pb.axes))
     robot = HolonomicRobot()
-    r_star = np.tile(sr.R_STAR, (robot.n_samples + 2, 1))
+    r_star = np.tile(R_STAR, (robot.n_samples + 2, 1))
     r = r_star[: robot.n_samples + 1] + pb.rollout(dr).dr
     tr = simulate(robot, TSM, r_star, r, np.zeros((2, 2)), pb.d1, pb.d2)
     assert np.allclose(tr.e1, pb.rollout(dr).e1, atol=1e-12)
 
 
 def test_printed_update_diverges_and_says_so():
-    pb = sr.case_study()
-    with np.errstate(all="ignore"), pytest.raises(sr.SweepDidNotConverge, match="diverged"):
-        sr.sweep(pb, update="thesis", relaxation=1.0)
+    pb = case_study()
+    with np.errstate(all="ignore"), pytest.raises(SweepDidNotConverge, match="diverged"):
+        sweep(pb, update="thesis", relaxation=1.0)
 
 
 def test_sweep_reports_non_convergence_instead_of_returning():
     pb = small_problem()
-    with pytest.raises(sr.SweepDidNotConverge, match="did not converge") as info:
-        sr.sweep(pb, update="gradient", relaxation=0.5, tau=0.05, max_iter=3)
+    with pytest.raises(SweepDidNotConverge, match="did not converge") as info:
+        sweep(pb, update="gradient", relaxation=0.5, tau=0.05, max_iter=3)
     assert info.value.iterations == 3 and len(info.value.history) == 3
-    with pytest.raises(sr.SweepDidNotConverge, match="without converging"):
-        sr.sweep_quasi_newton(pb, max_iter=2)
+    with pytest.raises(SweepDidNotConverge, match="without converging"):
+        sweep_quasi_newton(pb, max_iter=2)
 
 
 def test_nlp_optimum_is_no_worse_than_any_other_method():
     pb = small_problem(n=90)
-    nlp = sr.nlp_optimum(pb)
+    nlp = nlp_optimum(pb)
     others = {"none": pb.cost(np.zeros((pb.n_slow, pb.axes))),
-              "sweep": sr.sweep_quasi_newton(pb).cost,
-              "receding": sr.receding_horizon(pb, window=3).cost}
+              "sweep": sweep_quasi_newton(pb).cost,
+              "receding": receding_horizon(pb, window=3).cost}
     try:
-        others["fixed_step"] = sr.sweep(pb, update="gradient", relaxation=0.5, tau=0.05,
+        others["fixed_step"] = sweep(pb, update="gradient", relaxation=0.5, tau=0.05,
                                         max_iter=400).cost
-    except sr.SweepDidNotConverge as err:
+    except SweepDidNotConverge as err:
         others["fixed_step"] = min(err.history)
     for name, j in others.items():
         assert nlp.cost <= j * (1 + 1e-9), name
@@ -75,7 +78,7 @@ def test_nlp_optimum_is_no_worse_than_any_other_method():
 
 def test_receding_horizon_applies_a_consistent_sequence():
     pb = small_problem(n=90)
-    rh = sr.receding_horizon(pb, window=3)
+    rh = receding_horizon(pb, window=3)
     assert rh.fallbacks == 0 and rh.step_seconds.shape == (pb.n_slow,)
     # committed look-ahead: the online run is the closed loop of its own applied offsets
     assert np.allclose(rh.rollout.e1, pb.rollout(rh.dr).e1, atol=1e-12)
@@ -84,7 +87,7 @@ def test_receding_horizon_applies_a_consistent_sequence():
 
 def test_fixed_first_offset_is_respected():
     pb = small_problem(n=60)
-    res = sr.sweep_quasi_newton(pb, fix_first=[0.3, -0.2])
+    res = sweep_quasi_newton(pb, fix_first=[0.3, -0.2])
     assert np.allclose(res.dr[0], [0.3, -0.2])
 
 
@@ -96,32 +99,32 @@ def test_error_paths():
         pb.cost(np.full((pb.n_slow, 2), np.nan))
     d1, d2 = input_uncertainty(30)
     with pytest.raises(ValueError, match="period"):
-        sr.ReplanningProblem(TSM, pb.e0, d1, d2, 0)
+        ReplanningProblem(TSM, pb.e0, d1, d2, 0)
     with pytest.raises(ValueError, match="e0 must have shape"):
-        sr.ReplanningProblem(TSM, np.zeros(2), d1, d2)
+        ReplanningProblem(TSM, np.zeros(2), d1, d2)
     with pytest.raises(ValueError, match="finite"):
-        sr.ReplanningProblem(TSM, np.full((2, 2), np.inf), d1, d2)
+        ReplanningProblem(TSM, np.full((2, 2), np.inf), d1, d2)
     with pytest.raises(ValueError, match="update must be"):
-        sr.sweep(pb, update="newton")
+        sweep(pb, update="newton")
     with pytest.raises(ValueError, match="relaxation"):
-        sr.sweep(pb, relaxation=0.0)
+        sweep(pb, relaxation=0.0)
     with pytest.raises(ValueError, match="window"):
-        sr.receding_horizon(pb, window=0)
+        receding_horizon(pb, window=0)
     with pytest.raises(ValueError, match="guard width tau"):
         pb.costates(pb.rollout(np.zeros((pb.n_slow, 2))), tau=-1.0)
-    with pytest.raises(sr.NLPFailed, match="IPOPT did not solve"):
-        sr.nlp_optimum(pb, max_iter=1)
+    with pytest.raises(NLPFailed, match="IPOPT did not solve"):
+        nlp_optimum(pb, max_iter=1)
 
 
 def test_compiled_oracle_equals_the_costate_gradient_and_gives_the_same_online_run():
     n, dh = 30, np.array([[1e-3, -2e-3], [3e-3, 1e-3]])
     e0 = np.array([[-1.0, -0.6], [0.2, 0.0]])
-    pb = sr.ReplanningProblem(TSM, e0, np.tile(dh[0], (n, 1)), np.tile(dh[1], (n, 1)), 10)
+    pb = ReplanningProblem(TSM, e0, np.tile(dh[0], (n, 1)), np.tile(dh[1], (n, 1)), 10)
     dr = 0.1 * np.random.default_rng(0).standard_normal((pb.n_slow, 2))
-    j, g = sr.compiled_oracle(TSM, n, 10, 2)(dr, e0, dh)
+    j, g = compiled_oracle(TSM, n, 10, 2)(dr, e0, dh)
     j_ref, g_ref = pb.cost_and_gradient(dr)
     assert np.isclose(j, j_ref, rtol=1e-12) and np.allclose(g, g_ref, rtol=1e-9, atol=1e-12)
     small = small_problem(n=60)
-    a = sr.receding_horizon(small, window=3)
-    b = sr.receding_horizon(small, window=3, compiled=True)
+    a = receding_horizon(small, window=3)
+    b = receding_horizon(small, window=3, compiled=True)
     assert np.allclose(a.dr, b.dr, atol=1e-6) and np.isclose(a.cost, b.cost, rtol=1e-9)

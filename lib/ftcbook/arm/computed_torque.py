@@ -45,6 +45,14 @@ class ClosedLoopRun:
         return np.stack([np.abs(self.q - self.q_hat).max(axis=1),
                          np.abs(self.qd - self.qd_hat).max(axis=1)], axis=1)
 
+    def settling_time(self, tol: float = 1e-3) -> float:
+        """First sample time after which every estimation error stays below ``tol`` (rad,
+        rad/s); 0 if it never exceeds it, and ``inf`` if it is still above at the end."""
+        above = np.nonzero(self.estimation_error().max(axis=1) > tol)[0]
+        if not len(above):
+            return 0.0
+        return float(self.t[above[-1] + 1]) if above[-1] + 1 < len(self.t) else float("inf")
+
 
 class ClosedLoop:
     """Arm + feedback linearisation on estimated states + one observer per joint.

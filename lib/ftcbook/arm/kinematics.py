@@ -121,6 +121,23 @@ def inverse_kinematics(arm: ArmParameters, p: ArrayLike, tol: float = 1e-12) -> 
     return np.unique(np.round(np.array(solutions), 12), axis=0)
 
 
+def front_elbow_up(arm: ArmParameters, p: ArrayLike) -> NDArray[np.float64]:
+    """The branch of :func:`inverse_kinematics` with joint 1 facing the target and the elbow up
+    (the smaller, negative, elbow angle ``q3``).
+
+    Raises
+    ------
+    UnreachableTargetError
+        If no front-facing branch reaches ``p``.
+    """
+    p = np.asarray(p, dtype=float)
+    sols = inverse_kinematics(arm, p)
+    front = sols[np.abs(wrap(sols[:, 0] - np.arctan2(-p[2], p[0]))) < 1e-9]
+    if not len(front):
+        raise UnreachableTargetError(f"target {p.tolist()} is reachable only facing away")
+    return front[np.argmin(front[:, 2])]
+
+
 def inverse_kinematics_thesis(arm: ArmParameters, p: ArrayLike, sign_q1: float = 1.0,
                               corrected: bool = False) -> NDArray[np.float64]:
     """The thesis's printed inverse kinematics, eqs. (3.18)-(3.25), verbatim (vectorised).

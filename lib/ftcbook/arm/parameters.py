@@ -91,6 +91,16 @@ class ArmParameters:
 
 IRB120_LENGTHS = (0.29, 0.27, 0.302 + 0.072)
 IRB120_MASSES = (3.067, 3.909, 2.944 + 1.328 + 0.546 + 0.137)
+IRB120_SOURCES = ("joint 2 offset 0.29 m; link_1 mass", "joint 3 offset 0.27 m; link_2 mass",
+                  "0.302 + 0.072 m to the flange; links 3–6 masses")
+"""Where each link's length and mass come from in the ROS-Industrial description."""
+
+
+def irb120_rows() -> list[dict[str, object]]:
+    """One row per link: length (m), mass (kg) and where in the URDF they come from."""
+    return [{"link": i + 1, "length (m)": length, "mass (kg)": mass, "where from": source}
+            for i, (length, mass, source) in enumerate(zip(IRB120_LENGTHS, IRB120_MASSES,
+                                                           IRB120_SOURCES, strict=True))]
 
 # Central inertia tensors of links 1-3 as listed in the ROS-Industrial URDF (kg m^2). The thesis
 # geometry is not the real robot's, so we apply them in our link frames as realistic magnitudes.

@@ -72,6 +72,21 @@ def repeated_runs(root: Path = LIBRARY, n: int = MIN_REPEAT) -> list[tuple[str, 
     return sorted(pairs)
 
 
+def machinery_imports(root: Path = LIBRARY) -> list[str]:
+    """Import lines by which a method module (outside ``book/``) reaches the book's machinery
+    other than the input checks (``ftcbook.book.checks``), as ``module path: line``."""
+    out = []
+    for p in sorted(root.rglob("*.py")):
+        if p.relative_to(root).parts[0] == "book":
+            continue
+        for line in p.read_text().splitlines():
+            s = line.strip()
+            if s.startswith(("from ftcbook.book", "import ftcbook.book")) and \
+                    not s.startswith("from ftcbook.book.checks import"):
+                out.append(f"{p.relative_to(root)}: {s}")
+    return out
+
+
 @dataclass(frozen=True)
 class ChapterShape:
     """How a chapter reads: non-blank lines of prose and of code, and each code cell's length."""

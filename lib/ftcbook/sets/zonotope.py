@@ -369,8 +369,8 @@ class Zonotope:
         """Unit facet normals (one of each pair ``+-a``), in chunks of at most ``chunk`` subsets.
 
         The streaming form of :meth:`halfspaces` for tests that need one pass over the facets
-        (e.g. :func:`ftcbook.sets.invariance.verify_rpi`) without holding them all: normals may repeat
-        across chunks, and parallel generators are *not* merged here (call
+        (e.g. :func:`ftcbook.sets.invariance.verify_rpi`) without holding them all: normals may
+        repeat across chunks, and parallel generators are *not* merged here (call
         :meth:`reduce_parallel` first). Raises ``ValueError`` as :meth:`halfspaces` does.
         """
         n, m = self.dim, self.n_generators

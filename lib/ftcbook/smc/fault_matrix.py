@@ -333,6 +333,80 @@ class _Loop:
         return np.tile(row, (n, 1))
 
 
+def _integrate_continuous(loop: _Loop, X0: NDArray, method: str, rtol: float,
+                          atol: float) -> tuple[NDArray, NDArray]:
+    """Continuous-time loop by ``solve_ivp`` on each side of ``t_switch``, sampled every 0.01 s.
+
+    Returns ``t`` and the states ``(T, B, 9)``.
+    """
+    ex, B = loop.ex, X0.shape[0]
+    ts, Xs = [], []
+    for a, b in ((0.0, ex.t_switch), (ex.t_switch, ex.t_final)):
+        t_eval = np.linspace(a, b, int(round((b - a) / 0.01)) + 1)
+
+        def fun(t: float, y: NDArray) -> NDArray:
+            X = y.reshape(B, -1)
+            return loop.rhs(t, X, loop.control(t, X)[0]).ravel()
+
+        sol = solve_ivp(fun, (a, b), X0.ravel(), method=method, t_eval=t_eval, rtol=rtol,
+                        atol=atol)
+        if not sol.success:
+            raise RuntimeError(f"solve_ivp failed on [{a}, {b}]: {sol.message}")
+        keep = slice(None) if not ts else slice(1, None)
+        ts.append(sol.t[keep])
+        Xs.append(sol.y.T[keep].reshape(-1, B, X0.shape[1]))
+        X0 = sol.y[:, -1].reshape(B, -1)
+    return np.concatenate(ts), np.concatenate(Xs)
+
+
+def _integrate_sampled(loop: _Loop, X0: NDArray,
+                       sample_time: float) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """Sampled-data loop: ``u`` held over each step ``h``, plant and observers by RK4.
+
+    Returns ``t``, the states ``(T, B, 9)``, inputs and sliding variables ``(T, B)``.
+    """
+    ex, B = loop.ex, X0.shape[0]
+    h = float(sample_time)
+    if not np.isfinite(h) or h <= 0:
+        raise ValueError(f"sample_time must be positive; got {sample_time!r}")
+    n = int(round(ex.t_final / h))
+    k_switch = ex.t_switch / h
+    if abs(n * h - ex.t_final) > 1e-9 * ex.t_final or abs(k_switch - round(k_switch)) > 1e-6:
+        raise ValueError("sample_time must divide t_final and t_switch")
+    t = np.arange(n + 1) * h
+    X = np.empty((n + 1, B, X0.shape[1]))
+    U = np.empty((n + 1, B))
+    S = np.empty((n + 1, B))
+    X[0] = X0
+    for k in range(n):
+        tk, Xk = t[k], X[k]
+        u, S[k] = loop.control(tk, Xk, count=True)
+        U[k] = u
+        k1 = loop.rhs(tk, Xk, u)
+        k2 = loop.rhs(tk + h / 2, Xk + h / 2 * k1, u)
+        k3 = loop.rhs(tk + h / 2, Xk + h / 2 * k2, u)
+        k4 = loop.rhs(tk + h, Xk + h * k3, u)
+        X[k + 1] = Xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    U[n], S[n] = loop.control(t[n], X[n], count=True)
+    return t, X, U, S
+
+
+def _runs(loop: _Loop, variants: list[Variant], t: NDArray, X: NDArray, U: NDArray,
+          S: NDArray) -> dict[str, ExampleRun]:
+    """One :class:`ExampleRun` per variant from the batched histories."""
+    ex = loop.ex
+    sched = np.array([loop.schedule(ti) for ti in t])
+    runs = {}
+    for b, v in enumerate(variants):
+        Xb = X[:, b]
+        d = Xb[:, 2:4] @ ex.D[0]
+        d_hat = (Xb[:, 6:8] @ ex.D[0] + loop.dk * Xb[:, 1]) * float(v.use_do)
+        runs[v.name] = ExampleRun(t=t, x=Xb[:, 0:2], x_hat=Xb[:, 4:6], theta=sched[:, 0],
+                                  theta_hat=Xb[:, 8], d=d, d_hat=d_hat, u=U[:, b], s=S[:, b],
+                                  reference=sched[:, 1], floored=int(loop.floored[b]))
+    return runs
+
+
 def simulate_example(ex: ThesisExample | None = None, variants: list[Variant] | None = None, *,
                      sample_time: float | None = 1e-3, floor: float = DEFAULT_FLOOR,
                      rtol: float = 1e-8, atol: float = 1e-10,
@@ -355,63 +429,15 @@ def simulate_example(ex: ThesisExample | None = None, variants: list[Variant] | 
     if len(set(names)) != len(names):
         raise ValueError(f"variant names must be distinct; got {names}")
     loop = _Loop(ex, variants, floor)
-    B = len(variants)
-    X0 = loop.initial(B)
+    X0 = loop.initial(len(variants))
     if sample_time is None:
-        ts, Xs = [], []
-        for a, b in ((0.0, ex.t_switch), (ex.t_switch, ex.t_final)):
-            t_eval = np.linspace(a, b, int(round((b - a) / 0.01)) + 1)
-
-            def fun(t: float, y: NDArray) -> NDArray:
-                X = y.reshape(B, -1)
-                return loop.rhs(t, X, loop.control(t, X)[0]).ravel()
-
-            sol = solve_ivp(fun, (a, b), X0.ravel(), method=method, t_eval=t_eval, rtol=rtol,
-                            atol=atol)
-            if not sol.success:
-                raise RuntimeError(f"solve_ivp failed on [{a}, {b}]: {sol.message}")
-            keep = slice(None) if not ts else slice(1, None)
-            ts.append(sol.t[keep])
-            Xs.append(sol.y.T[keep].reshape(-1, B, X0.shape[1]))
-            X0 = sol.y[:, -1].reshape(B, -1)
-        t = np.concatenate(ts)
-        X = np.concatenate(Xs)
-        U = np.empty((t.size, B))
-        S = np.empty((t.size, B))
+        t, X = _integrate_continuous(loop, X0, method, rtol, atol)
+        U = np.empty((t.size, len(variants)))
+        S = np.empty_like(U)
         for k, tk in enumerate(t):
             U[k], S[k] = loop.control(tk, X[k], count=True)
     else:
-        h = float(sample_time)
-        if not np.isfinite(h) or h <= 0:
-            raise ValueError(f"sample_time must be positive; got {sample_time!r}")
-        n = int(round(ex.t_final / h))
-        k_switch = ex.t_switch / h
-        if abs(n * h - ex.t_final) > 1e-9 * ex.t_final or abs(k_switch - round(k_switch)) > 1e-6:
-            raise ValueError("sample_time must divide t_final and t_switch")
-        t = np.arange(n + 1) * h
-        X = np.empty((n + 1, B, X0.shape[1]))
-        U = np.empty((n + 1, B))
-        S = np.empty((n + 1, B))
-        X[0] = X0
-        for k in range(n):
-            tk, Xk = t[k], X[k]
-            u, S[k] = loop.control(tk, Xk, count=True)
-            U[k] = u
-            k1 = loop.rhs(tk, Xk, u)
-            k2 = loop.rhs(tk + h / 2, Xk + h / 2 * k1, u)
-            k3 = loop.rhs(tk + h / 2, Xk + h / 2 * k2, u)
-            k4 = loop.rhs(tk + h, Xk + h * k3, u)
-            X[k + 1] = Xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        U[n], S[n] = loop.control(t[n], X[n], count=True)
+        t, X, U, S = _integrate_sampled(loop, X0, sample_time)
     if not np.all(np.isfinite(X)):
         raise RuntimeError("the closed loop diverged (non-finite state)")
-    sched = np.array([loop.schedule(ti) for ti in t])
-    runs = {}
-    for b, v in enumerate(variants):
-        Xb = X[:, b]
-        d = Xb[:, 2:4] @ ex.D[0]
-        d_hat = (Xb[:, 6:8] @ ex.D[0] + loop.dk * Xb[:, 1]) * float(v.use_do)
-        runs[v.name] = ExampleRun(t=t, x=Xb[:, 0:2], x_hat=Xb[:, 4:6], theta=sched[:, 0],
-                                  theta_hat=Xb[:, 8], d=d, d_hat=d_hat, u=U[:, b], s=S[:, b],
-                                  reference=sched[:, 1], floored=int(loop.floored[b]))
-    return runs
+    return _runs(loop, variants, t, X, U, S)

@@ -3,8 +3,9 @@
 Per axis, with tracking errors ``e1 = x1 - x_d`` and ``e2 = de1/dt``, the manifold (4.5) is
 ``s = e1 + a1 e1^g1 + a2 e2^g2`` with ``g1 in (2, inf)`` and ``g2 in (1, 2)`` ratios of odd
 integers, so every power of a signed quantity is the real, sign-keeping one
-(``ftcbook.control.signed_power``). Its derivative needs ``d(e^g)/de = g |e|^(g-1)``: an even numerator
-(``g - 1 = 12/11`` or ``2/5``) makes those factors non-negative, which is why ``|.|`` appears below.
+(``ftcbook.control.signed_power``). Its derivative needs ``d(e^g)/de = g |e|^(g-1)``: an even
+numerator (``g - 1 = 12/11`` or ``2/5``) makes those factors non-negative, which is why ``|.|``
+appears below.
 
 The control (4.10) is the equivalent control (4.7), which makes ``ds/dt = 0``, plus the reaching
 term (4.8) ``-(b1 s^x1 + b2 s^x2)`` with ``x1 in (0, 1)``, ``x2 > 1``, divided by

@@ -1,0 +1,155 @@
+"""Parameters of the reference governor (22) and the plan one solve returns (Sec. 3, Sec. 4),
+as solved or as the documented fallback of a failed segment program.
+
+The defaults are the example of Sec. 4: ``N = 2``, ``Np = 3``, ``|u|_inf <= 10``,
+``|x|_inf <= 50``, ``Q = R = I`` in the cost (22a), 32-facet circumscribed obstacles and the gauge
+margin ``lambda >= 1 + 1e-2``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ftcbook.fdi import example as ex
+
+if TYPE_CHECKING:
+    from ftcbook.governor.step import StepProblem
+
+METHODS = ("pointwise", "dual", "mpcc_scholtes", "mpcc_snopt")
+"""Exclusion constraints of :class:`ftcbook.governor.reference_governor.Governor`: at slow
+samples only (22c)-(20), segments (23) via the dual of the LP (25), or segments via the KKT
+conditions (27) of (25) (an MPCC, solved by Scholtes' relaxation under IPOPT or by SNOPT with
+exact complementarity)."""
+
+
+@dataclass(frozen=True)
+class GovernorConfig:
+    """Parameters of the governor (22) (defaults: Sec. 4 of the paper).
+
+    Attributes
+    ----------
+    N, Np : int
+        Sample multiplier and prediction horizon.
+    u_bound, x_bound : float
+        ``|u|_inf <= u_bound``, ``|x|_inf <= x_bound`` (22b).
+    Q, R : float
+        Weights (times the identity) of the cost (22a).
+    margin : float
+        Required gauge margin: ``lambda >= 1 + margin`` (points: ``H_j xi >= (1 + margin) h_j``).
+    n_directions : int or None
+        Facets of the circumscribed polygons used in the governor (``None``: exact, ~1400).
+    inflate : float or sequence or 'a_priori'
+        Remark 6 enlargement per sensor (``'a_priori'``:
+        :func:`ftcbook.governor.curvature.curvature_bound` with ``du_bound``).
+    du_bound : float or None
+        Optional rate bound ``|u_{l+1} - u_l|_inf <= du_bound`` added to (22b) (also across the
+        previous applied input).
+    facet_iterations : int
+        Maximal facet re-selections of the sequential QP.
+    nlp_solver : {'ipopt', 'snopt'}
+        Solver of the dual reformulation.
+    dual_form : {'polar', 'mu'}
+        ``'mu'``: the explicit dual of (25) with one multiplier per facet, tied to the separating
+        normal ``w = H' mu``; ``'polar'``: the same set of normals written as
+        ``{w : V w <= 1}`` with ``V`` the obstacle's vertices (the polar polytope), fewer
+        variables and no degenerate ``mu`` (:mod:`ftcbook.governor.dual`).
+    mpcc_sigma0, mpcc_shrink, mpcc_sigma_min : float
+        Scholtes schedule of ``'mpcc_scholtes'`` (:func:`ftcbook.mpcc.scholtes.solve_scholtes`):
+        ``mu_j g_j <= sigma``, ``sigma = sigma0, sigma0 shrink, ...`` down to ``sigma_min``
+        (default 1e-4, 1e-6, 1e-8: the start is already complementary, and the 7-stage
+        schedule from 1e-2 by 0.1 reached the same plans at about twice the time).
+    mpcc_tol : float
+        Complementarity and feasibility tolerance of the MPCC answers, and the slack allowed in
+        the a-posteriori check ``lambda* >= 1 + margin - mpcc_tol`` (and ``lambda* > 1``) of the
+        LP (25) on the governor's polygons.
+    """
+
+    N: int = ex.N_SLOW
+    Np: int = ex.N_PREDICTION
+    u_bound: float = ex.U_BOUND
+    x_bound: float = ex.X_BOUND
+    Q: float = 1.0
+    R: float = 1.0
+    margin: float = 1e-2
+    n_directions: int | None = 32
+    inflate: float | tuple[float, ...] | str = 0.0
+    du_bound: float | None = None
+    facet_iterations: int = 5
+    nlp_solver: str = "ipopt"
+    dual_form: str = "polar"
+    mpcc_sigma0: float = 1e-4
+    mpcc_shrink: float = 1e-2
+    mpcc_sigma_min: float = 1e-8
+    mpcc_tol: float = 1e-6
+
+    def __post_init__(self) -> None:
+        if self.Np < 1 or self.N < 1:
+            raise ValueError(f"N and Np must be >= 1; got N={self.N}, Np={self.Np}")
+        if self.u_bound <= 0 or self.x_bound <= 0:
+            raise ValueError("u_bound and x_bound must be positive")
+        if self.Q <= 0 or self.R < 0:
+            raise ValueError("Q must be > 0 and R >= 0")
+        if self.margin < 0:
+            raise ValueError(f"margin must be >= 0; got {self.margin}")
+        if self.facet_iterations < 1:
+            raise ValueError("facet_iterations must be >= 1")
+        if self.nlp_solver not in ("ipopt", "snopt"):
+            raise ValueError(f"nlp_solver must be 'ipopt' or 'snopt'; got {self.nlp_solver!r}")
+        if isinstance(self.inflate, str) and self.inflate != "a_priori":
+            raise ValueError(f"inflate must be a number, a sequence or 'a_priori'; "
+                             f"got {self.inflate!r}")
+        if self.dual_form not in ("polar", "mu"):
+            raise ValueError(f"dual_form must be 'polar' or 'mu'; got {self.dual_form!r}")
+        if self.du_bound is not None and self.du_bound <= 0:
+            raise ValueError("du_bound must be positive")
+        if not 0 < self.mpcc_sigma_min <= self.mpcc_sigma0:
+            raise ValueError(f"need 0 < mpcc_sigma_min <= mpcc_sigma0; got "
+                             f"{self.mpcc_sigma_min}, {self.mpcc_sigma0}")
+        if not 0 < self.mpcc_shrink < 1:
+            raise ValueError(f"mpcc_shrink must lie in (0, 1); got {self.mpcc_shrink}")
+        if not 0 < self.mpcc_tol < 1:
+            raise ValueError(f"mpcc_tol must lie in (0, 1); got {self.mpcc_tol}")
+
+
+@dataclass(frozen=True)
+class Plan:
+    """One solve of the governor: inputs ``U`` (Np, m), states ``X`` (Np + 1, n) incl. ``x_0``.
+
+    ``status`` is ``'optimal'``, ``'segment_qp'`` or ``'infeasible'``; ``U``/``X`` are ``None``
+    when infeasible. ``solver`` names what produced the plan, ``detail`` the solver outcome.
+    """
+
+    status: str
+    U: NDArray[np.float64] | None
+    X: NDArray[np.float64] | None
+    cost: float
+    solve_time: float
+    solver: str
+    detail: str
+    iterations: int = 0
+
+    @property
+    def success(self) -> bool:
+        """Whether a plan was produced."""
+        return self.U is not None
+
+
+def solved_plan(step: StepProblem, U: NDArray, solve_time: float, solver: str, detail: str,
+                iterations: int = 0) -> Plan:
+    """An ``'optimal'`` :class:`Plan` of the inputs ``U`` with its states and cost (22a)."""
+    return Plan("optimal", U, step.states(U), step.cost(U), solve_time, solver, detail,
+                iterations)
+
+
+def segment_qp_fallback(qp: Plan, solve_time: float, solver: str, why: str) -> Plan:
+    """The documented fallback of a failed segment program: the facet-fixed segment QP's plan
+    (status ``'segment_qp'``, still segment-exclusive) if it solved, else ``'infeasible'``."""
+    if qp.success:
+        return Plan("segment_qp", qp.U, qp.X, qp.cost, solve_time, "clarabel",
+                    f"{solver} failed ({why}); segment QP used")
+    return Plan("infeasible", None, None, float("nan"), solve_time, solver,
+                f"{solver}: {why}; segment QP: {qp.detail}")

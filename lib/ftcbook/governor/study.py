@@ -1,0 +1,133 @@
+"""The measurements chapter 2 reports on the governor, as numbers and table rows (governor paper,
+Sec. 3-4).
+
+Everything here reads the artifacts of ``pipelines/governor_run.py`` (``runs.json``,
+``timing.json``), ``pipelines/governor_baselines.py`` (``baselines.json``,
+``baselines_timing.json``) and ``pipelines/governor_fdi_loop.py`` (``fdi_loop.json``), or
+recomputes a small check; the chapter shows the rows and asserts on the numbers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ftcbook.fdi.design import FDIDesign
+from ftcbook.fdi.separation import separation_margins
+from ftcbook.governor.slow_model import SlowModel, held_window_error
+
+RUN_LABELS = {
+    "pointwise": "point-wise",
+    "dual": "dual",
+    "dual_remark6": "dual, obstacles enlarged by 0.05 (Remark 6)",
+    "dual_remark6_max": "dual, enlarged by the measured deviation (Remark 6)",
+    "dual_rate_limited": "dual with the rate bound \\|Δū\\| ≤ {rate_bound}",
+    "mpcc_scholtes": "MPCC (27), Scholtes relaxation, IPOPT",
+    "mpcc_snopt": "MPCC (27), SNOPT native complementarity",
+}
+"""Rows of the governor runs in :func:`method_rows` (keys of ``runs.json``)."""
+BASELINE_LABELS = {"milp": "big-M MILP (HiGHS)", "milp_dual": "MILP-seeded dual"}
+"""Rows of the baseline runs in :func:`method_rows` (keys of ``baselines.json``)."""
+
+
+def slow_model_check(design: FDIDesign, model: SlowModel, seed: int = 4,
+                     steps: int = 8) -> dict[str, float]:
+    """The slow model (18) against ``N`` fast steps, and (21) at the slow samples, on random
+    states and inputs: the largest differences ``slow_gap`` and ``window_error``."""
+    rng = np.random.default_rng(seed)
+    x0 = rng.uniform(-20, 20, 2)
+    U = rng.uniform(-10, 10, (steps, 2))
+    err = held_window_error(design, model, x0, U)
+    X = model.simulate(x0, U)
+    fast = x0.copy()
+    for u in U:
+        for _ in range(model.N):
+            fast = model.A @ fast + model.B @ u
+    return {"slow_gap": float(np.abs(X[-1] - fast).max()), "window_error": err}
+
+
+def _times(t: np.ndarray) -> str:
+    """Median / 95th percentile / largest solve time in milliseconds."""
+    return (f"{1e3 * np.median(t):.1f} / {1e3 * np.percentile(t, 95):.1f} / "
+            f"{1e3 * t.max():.0f} ms")
+
+
+def method_rows(runs: dict, timing: dict, base: dict, base_t: dict) -> list[dict]:
+    """One row per governor run and receding-horizon baseline over the turn: steps, certified
+    steps, corner cuts, failures (steps not ``'optimal'``), total cost and solve times."""
+    rows = []
+    for key, label in RUN_LABELS.items():
+        s = runs["runs"][key]["summary"]
+        rows.append({"method": label.format(**runs["settings"]), "steps": s["steps"],
+                     "certified": s["certified_steps"], "corner cuts": s["corner_cuts"],
+                     "failures": s["failures"], "total cost": s["total_cost"],
+                     "solve time median / p95 / max":
+                         _times(np.array(timing[key]["per_step"]))})
+    for key, label in BASELINE_LABELS.items():
+        steps = base[key]["steps"]
+        t = np.array([st["solve_time"] for st in base_t[key]])
+        rows.append({"method": label, "steps": len(steps),
+                     "certified": sum(st["certified"] for st in steps),
+                     "corner cuts": sum(st["corner_cut"] for st in steps),
+                     "failures": sum(st["status"] != "optimal" for st in steps),
+                     "total cost": sum(st["cost"] for st in steps),
+                     "solve time median / p95 / max": _times(t)})
+    return rows
+
+
+def mpcc_comparison(runs: dict, timing: dict) -> dict:
+    """The MPCC runs against the dual over the same steps: median solve time over the dual's
+    (``speed``), total costs, and how many Scholtes steps the active-set polish finished."""
+    sub = runs["settings"]["mpcc_steps"]
+    t_dual = np.median(np.array(timing["dual"]["per_step"])[:sub])
+    methods = ("mpcc_scholtes", "mpcc_snopt")
+    sch = runs["runs"]["mpcc_scholtes"]
+    return {"steps": sub,
+            "speed": {m: float(np.median(timing[m]["per_step"]) / t_dual) for m in methods},
+            "cost_dual": sum(r["cost"] for r in runs["runs"]["dual"]["records"][:sub]),
+            "cost": {m: runs["runs"][m]["summary"]["total_cost"] for m in methods},
+            "polished": sum(r["polished"] for r in sch["records"]),
+            "failures": sch["summary"]["failures"], "statuses": sch["summary"]["statuses"]}
+
+
+def ambiguous_instants(design: FDIDesign, runs: dict,
+                       keys: tuple[str, ...] = ("pointwise", "dual")) -> dict[str, int]:
+    """Fast sensor-instants ``k >= tau`` where (17) fails on a governed reference (a lost sensor
+    could go unnoticed there)."""
+    out = {}
+    for key in keys:
+        xb, ub = (np.array(runs["runs"][key][n]) for n in ("xbar", "ubar"))
+        out[key] = int(np.sum(separation_margins(design, xb, ub)[design.tau:] <= 0))
+    return out
+
+
+def fdi_loop_rows(loop: dict) -> list[dict]:
+    """One row per reference of the closed-loop fault campaign (``fdi_loop.json``)."""
+    return [{"reference": name, "(17) fails at": f"{c['violating_instants']} instants",
+             "trials": c["trials"], "false alarms": c["false_alarms"],
+             "missed (where (17) holds / fails)":
+                 f"{c['missed_where_separated']} / {c['missed_where_not_separated']}",
+             "worst delay where (17) holds": c["max_delay_separated"]}
+            for name, c in loop["summary"].items()]
+
+
+def spot_rows(base: dict, base_t: dict) -> list[dict]:
+    """The costliest MILP steps solved by SCIP, the dual NLP, the MILP and the MILP-seeded dual:
+    costs relative to SCIP's global optimum, and solve times."""
+    rows = []
+    for sp, tm in zip(base["spot"], base_t["spot"], strict=True):
+        sc = sp["scip"]
+        rows.append({"step": sp["step"], "SCIP cost": f"{sc['cost']:.5f}",
+                     "SCIP status (gap)": f"{sc['status']} ({sc['gap']:.1e})",
+                     "dual NLP / SCIP": f"{sp['nlp_over_scip']:.4f}",
+                     "MILP / SCIP": f"{sp['milp_over_scip']:.4f}",
+                     "MILP-seeded dual / SCIP": f"{sp['milp_dual_over_scip']:.4f}",
+                     "SCIP time": f"{tm['scip']['solve_time']:.1f} s",
+                     "MILP-seeded dual time": f"{1e3 * tm['milp_dual_time']:.0f} ms"})
+    return rows
+
+
+def spot_gaps(base: dict) -> dict[str, list[float]]:
+    """Relative excess over SCIP's cost of the dual NLP, the MILP and the MILP-seeded dual on
+    the spot steps (``'nlp'``, ``'milp'``, ``'seeded'``)."""
+    keys = {"nlp": "nlp_over_scip", "milp": "milp_over_scip", "seeded": "milp_dual_over_scip"}
+    return {k: [sp[v] - 1 for sp in base["spot"]] for k, v in keys.items()}

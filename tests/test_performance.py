@@ -1,0 +1,103 @@
+"""The performance appendix's rows, on small hand-made artifacts with known values."""
+
+import json
+
+import pytest
+
+from ftcbook.book import performance as perf
+
+MACHINE = {"machine": "x86_64", "cpu_count": 4, "platform": "Linux-test", "processor": ""}
+VERSIONS = {"python": "3.11.7", "numpy": "2.4.6", "cvxpy": "1.9.3"}
+
+
+def write_tree(root):
+    """Every benchmark of the registry as a minimal artifact and manifest under ``root``."""
+    for name, b in perf.BENCHMARKS.items():
+        art = {"machine": MACHINE, "repeats": 5, "blas_threads": "1"}
+        if name.startswith("governor"):
+            art = {}                                  # the governor's timings keep no machine
+        if name == "campaign on Dask":
+            art.update(load_average_before=[0.5, 0, 0], load_average_after=[1.25, 0, 0])
+        for path, data in ((b.artifact, art),
+                           (b.manifest, {"platform": "Linux x86_64", "versions": VERSIONS})):
+            (root / path).parent.mkdir(parents=True, exist_ok=True)
+            (root / path).write_text(json.dumps(data))
+
+
+def test_machine_rows_read_machine_timing_rule_and_load(tmp_path):
+    write_tree(tmp_path)
+    rows = {r["benchmark"]: r for r in perf.machine_rows(tmp_path)}
+    assert list(rows) == list(perf.BENCHMARKS)
+    dyn = rows["manipulator dynamics"]
+    assert (dyn["machine"], dyn["cores"], dyn["platform"]) == ("x86_64", 4, "Linux-test")
+    assert dyn["timing"] == "best of 5 interleaved rounds" and dyn["load average"] is None
+    assert dyn["versions"] == "numpy 2.4.6, python 3.11.7"          # cvxpy is not listed
+    gov = rows["governor programs"]
+    assert (gov["machine"], gov["cores"], gov["platform"]) == (None, None, "Linux x86_64")
+    assert rows["campaign on Dask"]["load average"] == "0.50 → 1.25"
+    assert rows["re-planning outer loop"]["timing"].endswith("BLAS threads: 1")
+
+
+def test_load_names_the_make_target_or_rejects_the_name(tmp_path):
+    with pytest.raises(FileNotFoundError, match="make bench"):
+        perf.load("book build", tmp_path)
+    with pytest.raises(ValueError, match="unknown benchmark"):
+        perf.load("nothing", tmp_path)
+
+
+def test_dynamics_and_invariant_set_rows():
+    bench = {"models": {"m": {"name": "arm", "seconds_per_state": {"inverse_dynamics": {
+        "ours_batched": 1e-7, "pinocchio_loop": 4e-7, "drake_loop": 2e-6,
+        "ours_single_state_loop": 2e-4}},
+        "ratios": {"ours_batched/pinocchio": 0.25, "ours_batched/drake": 0.05,
+                   "mass_matrix_ours_batched/pinocchio": 0.5}}}}
+    (row,) = perf.dynamics_rows(bench)
+    assert row["model"] == "arm" and row["ours, batched (µs)"] == pytest.approx(0.1)
+    assert row["Drake loop (µs)"] == pytest.approx(2.0) and row["ours / Pinocchio"] == 0.25
+    assert row["ours, one state per call (µs)"] == pytest.approx(200.0)
+    assert set(row) == set(perf.FORMATS["dynamics"]) | {"model"}
+    rpi = {"sensors": {"1": {"results": {"1e-02": {
+        "s": 7, "generators": 10, "vertices_baseline": 40, "seconds_ours": 0.002,
+        "seconds_baseline": 0.05, "ratio_baseline_over_ours": 25.0}}}}}
+    assert perf.invariant_set_rows(rpi) == [{
+        "sensor": "1", "ε": 0.01, "s": 7, "generators": 10, "vertices": 40, "ours (ms)": 2.0,
+        "baseline (ms)": 50.0, "baseline / ours": 25.0}]
+
+
+def test_governor_rows_are_ratios_to_the_dual_median():
+    st = {"median": 0.1, "p95": 0.2, "max": 0.4}
+    timing = {k: {"solve_time": dict(st)} for k in ("pointwise", "dual", "mpcc_snopt")}
+    timing["mpcc_scholtes"] = {"solve_time": {"median": 0.5, "p95": 1.0, "max": 2.0}}
+    baselines = {"milp_summary": {"median": 0.3, "max": 0.6},
+                 "milp_dual_summary": {"median": 0.2, "max": 0.9},
+                 "spot": [{"step": 7, "scip": {"solve_time": 4.0}}]}
+    rows = {r["method"]: r for r in perf.governor_rows(timing, baselines)}
+    assert list(rows) == ["pointwise", "dual", "mpcc_scholtes", "mpcc_snopt", "milp",
+                          "milp_dual", "SCIP, step 7"]
+    assert rows["dual"]["median / dual's"] == 1.0
+    assert rows["mpcc_scholtes"]["median / dual's"] == pytest.approx(5.0)
+    assert rows["mpcc_scholtes"]["p95 ms"] == pytest.approx(1000.0)
+    assert rows["milp"]["p95 ms"] is None and rows["milp"]["max ms"] == pytest.approx(600.0)
+    assert rows["SCIP, step 7"]["median / dual's"] == pytest.approx(40.0)
+    assert rows["SCIP, step 7"]["max ms"] is None
+
+
+def test_replanning_and_campaign_rows():
+    timing = {"seconds_per_outer_step": {"main": {"sweep": 0.01, "receding": 0.004,
+                                                  "receding_compiled": 0.001, "nlp": 0.02}}}
+    (row,) = perf.replanning_rows(timing)
+    assert row["case"] == "main" and row["receding, compiled ms"] == pytest.approx(1.0)
+    assert row["IPOPT / compiled"] == pytest.approx(20.0)
+    bench = {"rows": [{"mode": "sync", "workers": 0, "best_s": 2.0, "trials_per_s": 50.0,
+                       "speedup_vs_sync": 1.0, "startup_s": 0.0}]}
+    assert perf.campaign_rows(bench) == [{"mode": "sync", "workers": 0, "best s": 2.0,
+                                          "trials / s": 50.0, "vs in-process": 1.0,
+                                          "cluster start-up s": 0.0}]
+
+
+def test_the_committed_artifacts_give_one_row_per_entry():
+    rpi = perf.load("invariant sets (mRPI)")
+    assert len(perf.invariant_set_rows(rpi)) == sum(len(s["results"])
+                                                     for s in rpi["sensors"].values())
+    rp = perf.load("re-planning outer loop")
+    assert len(perf.replanning_rows(rp)) == len(rp["seconds_per_outer_step"])
