@@ -225,7 +225,8 @@ show_table(notation)
 # lib/ftcbook/   the shared library, one folder per subject, installed editable
 # pipelines/     scripts that compute data/: campaigns, grids, benchmarks
 # data/          their artifacts, each folder with the manifests of its pipelines
-# tests/         unit tests of the library, and one execution test per chapter
+# tests/         unit tests by subject (the library's folders), the layout rules, one execution
+#                test per chapter
 # ```
 #
 # **When does a pipeline run again?** Each pipeline ends by writing
@@ -335,7 +336,7 @@ show_table(tour.shape_rows(CHAPTERS), index="chapter", fmt=".2f")
 #    infeasible programs, and a checked status after every solve. A method imports the book's
 #    machinery only to validate its input, as `from ftcbook.book.checks import ...`; never the
 #    tables, claims or manifests. Prefer a maintained library (scipy, python-control, cvxpy,
-#    CasADi, Drake) to hand-written code. Test it in `tests/test_<idea>.py` against an
+#    CasADi, Drake) to hand-written code. Test it in `tests/<subject>/test_<idea>.py` against an
 #    independent computation, with property tests (hypothesis) and the error paths.
 # 3. Keep the chapter prose with short calls. The chapter's own computation goes in the same
 #    folder — a `study.py` that returns rows as dicts, a `figures.py` whose functions draw one

@@ -93,7 +93,7 @@ def users(chapters: Sequence, root: Path = ROOT) -> dict[str, set[str]]:
     out = {c.stem: imports(c.path, names) for c in chapters}
     for group in ("pipelines", "tests"):
         out[f"{group}/"] = set().union(*(imports(p, names)
-                                         for p in sorted((root / group).glob("*.py"))))
+                                         for p in sorted((root / group).rglob("*.py"))))
     return out
 
 
@@ -235,15 +235,16 @@ def pipelines_without_manifest(root: Path = ROOT) -> list[str]:
 
 
 def suite_rows(root: Path = ROOT) -> dict[str, dict[str, object]]:
-    """Rows ``test file -> test functions, subpackages it imports, lines``."""
+    """Rows ``test file -> test functions, subpackages it imports, lines``; files are named by
+    their path under ``tests/`` (one folder per subject, as in the library)."""
     names = library_modules()
     rows = {}
-    for p in sorted((root / "tests").glob("test_*.py")):
+    for p in sorted((root / "tests").rglob("test_*.py")):
         tree = ast.parse(p.read_text())
         tests = [n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)
                  and n.name.startswith("test_")]
         subs = sorted({subpackage_of(m) for m in imports(p, names)})
-        rows[f"`{p.name}`"] = {"tests": len(tests),
+        rows[f"`{p.relative_to(root / 'tests').as_posix()}`"] = {"tests": len(tests),
                                "imports": ", ".join(f"{s}/" for s in subs) or "—",
                                "lines": len(p.read_text().splitlines())}
     return rows

@@ -14,7 +14,7 @@ from ftcbook.fdi.recovery import fault_error_bound, recovery_steps
 from ftcbook.fdi.references import circle_reference
 from ftcbook.fdi.separation import separation_margins
 
-PIPELINE = Path(__file__).resolve().parents[1] / "pipelines" / "governor_fdi_loop.py"
+PIPELINE = Path(__file__).resolve().parents[2] / "pipelines" / "governor_fdi_loop.py"
 TAU = ex.TAU
 
 

@@ -104,8 +104,12 @@ def test_suite_rows_count_tests(tmp_path):
     (tmp_path / "tests" / "test_a.py").write_text(
         "from ftcbook.learning import study\n\ndef test_one():\n    pass\n\n"
         "def helper():\n    pass\n\ndef test_two():\n    pass\n")
+    (tmp_path / "tests" / "fdi").mkdir()
+    (tmp_path / "tests" / "fdi" / "test_b.py").write_text(
+        "from ftcbook.fdi import lifted\n\ndef test_b():\n    pass\n")
     rows = tour.suite_rows(tmp_path)
-    assert rows == {"`test_a.py`": {"tests": 2, "imports": "learning/", "lines": 10}}
+    assert rows == {"`fdi/test_b.py`": {"tests": 1, "imports": "fdi/", "lines": 4},
+                    "`test_a.py`": {"tests": 2, "imports": "learning/", "lines": 10}}
 
 
 def test_shape_and_rule_rows(tmp_path):
