@@ -150,3 +150,11 @@ def test_notation_rows_report_missing_keys(tmp_path, monkeypatch):
     assert len(problems) == 2 and any("09_none" in p for p in problems)
     assert any(r"\\Phi" in p for p in problems)
 
+
+
+def test_summary_is_the_docstring_s_first_paragraph(tmp_path):
+    mod = tmp_path / "m.py"
+    mod.write_text('"""The first line\nand its ``second``.\n\nDetails."""\n')
+    assert tour.summary(mod) == "The first line and its `second`."
+    (tmp_path / "n.py").write_text("x = 1\n")
+    assert tour.summary(tmp_path / "n.py") == "—"

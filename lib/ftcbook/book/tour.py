@@ -97,10 +97,12 @@ def users(chapters: Sequence, root: Path = ROOT) -> dict[str, set[str]]:
     return out
 
 
-def first_line(path: Path) -> str:
-    """First line of a module's docstring (``—`` without one), with RST literals as Markdown."""
+def summary(path: Path) -> str:
+    """The first paragraph of a module's docstring on one line (``—`` without one), with RST
+    literals as Markdown."""
     doc = ast.get_docstring(ast.parse(path.read_text())) or ""
-    return doc.splitlines()[0].replace("``", "`") if doc else "—"
+    first = " ".join(line.strip() for line in doc.split("\n\n")[0].splitlines())
+    return first.replace("``", "`") if first else "—"
 
 
 def _chapter_links(chapters: Sequence, stems: Iterable[str]) -> str:
@@ -121,7 +123,7 @@ def subpackage_rows(chapters: Sequence, homes: Mapping[str, str]) -> dict[str, d
                  if any(subpackage_of(m) == sub for m in closure(use[c.stem], graph))}
         mods = [f"{m.split('.', 1)[1]} ({n})" for m, n in lines.items()
                 if subpackage_of(m) == sub and "." in m]
-        rows[f"{sub}/"] = {"what it holds": first_line(LIBRARY / sub / "__init__.py"),
+        rows[f"{sub}/"] = {"what it holds": summary(LIBRARY / sub / "__init__.py"),
                            "home of": _chapter_links(chapters, [s for s, h in homes.items()
                                                                 if h == sub]),
                            "used by": _chapter_links(chapters, reach),
@@ -133,7 +135,7 @@ def subpackage_rows(chapters: Sequence, homes: Mapping[str, str]) -> dict[str, d
 def module_rows(chapters: Sequence) -> dict[str, dict[str, object]]:
     """Rows ``module -> lines, what it holds, chapters importing it directly`` (no ``__init__``)."""
     use = users(chapters)
-    return {f"`{m}`": {"lines": n, "what it holds": first_line(LIBRARY / (m.replace(".", "/")
+    return {f"`{m}`": {"lines": n, "what it holds": summary(LIBRARY / (m.replace(".", "/")
                                                                          + ".py")),
                        "imported by chapters": _chapter_links(
                            chapters, [s for s, mods in use.items() if m in mods])}
