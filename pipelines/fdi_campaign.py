@@ -308,6 +308,7 @@ def main(argv: list[str] | None = None) -> int:
             sep_v[:TAU] = True
             result["variants"][name]["counts"] = run(runner, name, d, xb, ub, scen_ok,
                                                      TRIALS_VARIANT, dwell, sep_v, variant=name)
+        print(runner.store_summary())  # chunks loaded, computed, rejected (damaged) and redone
     result["trials_total"] = total
     result["chunk_size"] = CHUNK
     out = args.out

@@ -171,6 +171,7 @@ def main(argv: list[str] | None = None) -> int:
             for name in obs:
                 result["cases"].append({"sigma": sigma, "fault": fault, "observer": name,
                                         **scores([part[name] for part, _ in res.chunks])})
+        print(runner.store_summary())  # chunks loaded, computed, rejected (damaged) and redone
     result["batch_check_max_error"] = max(errors)
     result["chunk_size"] = CHUNK
     path = write_json(args.out / "detection.json", result)

@@ -133,7 +133,10 @@ def test_resume_computes_only_missing_chunks(client, tmp_path):
     # a torn file is recomputed; other parameters or another seed use other keys
     victim = sorted(store.glob("*.pkl"))[1]
     victim.write_bytes(victim.read_bytes()[:10])
-    assert sync_run(store=store).computed == (1,)
+    torn = sync_run(store=store)
+    assert torn.computed == (1,) and torn.rejected == ((1, "truncated: 10 bytes, shorter than "
+                                                            "the 56-byte prefix"),)
+    assert again.rejected == () and done.rejected == ()
     with CampaignRunner("sync", progress=False, store=store) as r:
         assert r.run("t", draws, 23, seed=7, chunk_size=5, params={"a": 1}).loaded == ()
     assert sync_run(store=store, seed=8).loaded == ()

@@ -15,18 +15,24 @@ chunk after chunk; anything else, the address of a running Dask scheduler
 (``tcp://host:8786``). An existing ``distributed.Client`` can also be handed to
 :class:`CampaignRunner`.
 
-With a ``store`` folder, every finished chunk is written there at once (pickle, atomic rename),
-under a key made of the campaign name, the seed, the chunk index and a hash of the campaign's
-parameters (``params`` and the contents of the ``inputs`` files, e.g. the pipeline and library
-sources). A re-run after an interruption loads the stored chunks whose header matches and computes
-only the others.
+With a ``store`` folder, every finished chunk is written there at once (atomic rename), under a
+key made of the campaign name, the seed, the chunk index and :func:`params_hash` of the campaign's
+``params``, its sizes, the package versions (:func:`ftcbook.book.manifest.versions`) and the
+contents of its ``inputs``. The pipelines pass their computed inputs there, the same list their
+manifests record: the pipeline file and every ``ftcbook`` module loaded in the process
+(:func:`ftcbook.book.manifest.library_sources`, i.e. everything it imports, directly or not), so an
+edit of any of them starts the campaign afresh. A stored chunk (:func:`encode_chunk`) is a fixed
+binary prefix (magic, format version, lengths, SHA-256 digest), a JSON header (name, seed, key,
+chunk, trials) and the pickled result; :func:`decode_chunk` checks the digest and the header
+before it unpickles anything. A re-run after an interruption loads the chunks that pass and
+recomputes all others: a chunk that is truncated, fails its checksum or header, was written by
+another format (e.g. the unchecked pickles of version 1) or fails to unpickle for any reason is
+never loaded; it is recomputed, and listed in :attr:`CampaignResult.rejected` with the reason.
 """
 
 from __future__ import annotations
 
-import hashlib
 import os
-import pickle
 import re
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
@@ -36,6 +42,20 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from ftcbook.book.chunk_store import (
+    CHUNK_MAGIC,
+    STORE_VERSION,
+    ChunkRejected,
+    decode_chunk,
+    encode_chunk,
+    params_hash,
+)
+
+__all__ = ["CHUNK_MAGIC", "ENV_SCHEDULER", "ENV_STORE", "LOCAL", "STORE_VERSION", "SYNC",
+           "CampaignError", "CampaignResult", "CampaignRunner", "ChunkRejected",
+           "add_store_argument", "chunk_seed", "chunk_trials", "decode_chunk", "encode_chunk",
+           "n_chunks", "params_hash", "run_campaign", "scheduler_address"]
+
 ENV_SCHEDULER = "FTCBOOK_DASK_SCHEDULER"
 """Environment variable choosing where campaigns run: unset/``local``, ``sync`` or an address."""
 SYNC = "sync"
@@ -43,9 +63,6 @@ LOCAL = "local"
 ENV_STORE = "FTCBOOK_CAMPAIGN_STORE"
 """Environment variable overriding the pipelines' default store folder (``make verify`` and the
 reproducibility test point it at an empty folder, so their re-runs compute every chunk)."""
-STORE_VERSION = 1
-"""Format of the stored chunks; bumping it invalidates every store."""
-
 Seed = int | Sequence[int]
 ChunkFunction = Callable[[np.random.Generator, np.ndarray], Any]
 
@@ -66,6 +83,9 @@ class CampaignResult:
         The chunk function's return values, in chunk (hence trial) order.
     computed, loaded : tuple of int
         Indices of the chunks computed in this run and of those loaded from the store.
+    rejected : tuple of (int, str)
+        Stored chunks that were found but not loaded (damaged, stale format, foreign header, not
+        unpickleable), with the reason; all of them are in ``computed``.
     """
 
     name: str
@@ -75,6 +95,7 @@ class CampaignResult:
     chunks: list
     computed: tuple[int, ...]
     loaded: tuple[int, ...]
+    rejected: tuple[tuple[int, str], ...] = ()
 
     def trials(self, chunk: int) -> np.ndarray:
         """Trial indices of chunk ``chunk``."""
@@ -134,22 +155,6 @@ def chunk_trials(n_trials: int, chunk_size: int, chunk: int) -> np.ndarray:
     return np.arange(start, min(start + int(chunk_size), int(n_trials)))
 
 
-def params_hash(params: Any = None, inputs: Iterable[str | Path] = ()) -> str:
-    """SHA-256 of the pickled ``params`` and of the bytes of every ``inputs`` file.
-
-    ``params`` must hold everything the chunks' results depend on besides the seed and the trial
-    indices (sizes, references, designs, ...); ``inputs`` names source files whose edits must
-    invalidate stored chunks.
-    """
-    h = hashlib.sha256()
-    h.update(pickle.dumps(params, protocol=5))
-    for p in inputs:
-        p = Path(p)
-        h.update(p.name.encode())
-        h.update(p.read_bytes())
-    return h.hexdigest()
-
-
 def _run_chunk(fn: ChunkFunction, seed: Seed, n_trials: int, chunk_size: int,
                chunk: int) -> Any:
     """Run one chunk (on a worker or here)."""
@@ -187,6 +192,10 @@ class CampaignRunner:
                  connect_timeout: float = 10.0) -> None:
         self.store = None if store is None else Path(store)
         self.progress = progress
+        self.tally = {"loaded": 0, "computed": 0}
+        """Chunks loaded and computed by all runs of this runner."""
+        self.rejections: list[tuple[str, int, str]] = []
+        """(campaign, chunk, reason) of every stored chunk rejected and recomputed."""
         self._client = client
         self._cluster = None
         self._owns_client = False
@@ -250,27 +259,67 @@ class CampaignRunner:
 
     @staticmethod
     def _header(name: str, seed: Seed, key: str, chunk: int, trials: np.ndarray) -> dict:
-        return {"version": STORE_VERSION, "name": name, "seed": _seed_words(seed), "key": key,
-                "chunk": chunk, "first": int(trials[0]), "last": int(trials[-1])}
+        return {"version": STORE_VERSION, "name": name, "seed": list(_seed_words(seed)),
+                "key": key, "chunk": chunk, "first": int(trials[0]), "last": int(trials[-1]),
+                "trials": int(trials.size)}
 
-    def _load(self, path: Path, header: dict) -> tuple[bool, Any]:
+    @staticmethod
+    def _load(path: Path, header: dict) -> tuple[bool, Any]:
+        """``(True, result)``, ``(False, None)`` if there is no file, ``(False, reason)`` if
+        the file is rejected (:func:`decode_chunk`)."""
         try:
-            with path.open("rb") as fh:
-                stored = pickle.load(fh)
+            data = path.read_bytes()
         except FileNotFoundError:
             return False, None
-        except (pickle.UnpicklingError, EOFError, AttributeError, ImportError, ValueError):
-            return False, None  # a torn or stale file: recompute the chunk
-        if not isinstance(stored, dict) or stored.get("header") != header:
-            return False, None
-        return True, stored["result"]
+        except OSError as err:
+            return False, f"unreadable: {type(err).__name__}: {err}"
+        try:
+            return True, decode_chunk(data, header)
+        except ChunkRejected as err:
+            return False, str(err)
 
     @staticmethod
     def _save(path: Path, header: dict, result: Any) -> None:
         tmp = path.with_suffix(f".tmp{os.getpid()}")
-        with tmp.open("wb") as fh:
-            pickle.dump({"header": header, "result": result}, fh, protocol=5)
-        os.replace(tmp, path)
+        try:
+            tmp.write_bytes(encode_chunk(header, result))
+            os.replace(tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
+
+    def _resume(self, name: str, seed: Seed, key: str, n_trials: int, chunk_size: int,
+                results: list) -> tuple[dict, list, list, list]:
+        """Fill ``results`` from the store; headers, loaded, to-do and rejected chunks."""
+        headers, loaded, todo, rejected = {}, [], [], []
+        for c in range(len(results)):
+            if self.store is None:
+                todo.append(c)
+                continue
+            headers[c] = self._header(name, seed, key, c, chunk_trials(n_trials, chunk_size, c))
+            ok, value = self._load(self._path(name, seed, key, c), headers[c])
+            if ok:
+                results[c] = value
+                loaded.append(c)
+                continue
+            todo.append(c)
+            if value is not None:
+                rejected.append((c, value))
+        self.tally["loaded"] += len(loaded)
+        self.tally["computed"] += len(todo)
+        self.rejections += [(name, c, why) for c, why in rejected]
+        return headers, loaded, todo, rejected
+
+    def store_summary(self, show: int = 5) -> str:
+        """What the runs of this runner took from the store, for a pipeline's log: chunks
+        loaded, computed and rejected (with the first ``show`` reasons)."""
+        n = len(self.rejections)
+        where = f"campaign store {self.store}" if self.store is not None else "no campaign store"
+        lines = [f"{where}: {self.tally['loaded']} chunks loaded, {self.tally['computed']} "
+                 f"computed, {n} rejected (damaged, stale or foreign; recomputed)"]
+        lines += [f"  rejected {nm} chunk {c}: {why}" for nm, c, why in self.rejections[:show]]
+        if n > show:
+            lines.append(f"  ... and {n - show} more")
+        return "\n".join(lines)
 
     # ------------------------------------------------------------------ run
     def run(self, name: str, fn: ChunkFunction, n_trials: int, *, seed: Seed, chunk_size: int,
@@ -288,7 +337,9 @@ class CampaignRunner:
         seed : int or sequence of int
             Campaign seed; chunk ``c`` draws from ``SeedSequence(seed, spawn_key=(c,))``.
         params, inputs
-            What the results depend on, hashed into the store key (:func:`params_hash`).
+            What the results depend on, hashed into the store key (:func:`params_hash`, with the
+            sizes and the package versions): ``inputs`` are the pipeline's computed inputs, the
+            pipeline file and :func:`ftcbook.book.manifest.library_sources`.
 
         Raises
         ------
@@ -304,22 +355,15 @@ class CampaignRunner:
         _seed_words(seed)
         n_trials, chunk_size = int(n_trials), int(chunk_size)
         count = n_chunks(n_trials, chunk_size)
-        key = params_hash((params, n_trials, chunk_size), inputs) if self.store else ""
+        key = ""
         if self.store is not None:
+            from ftcbook.book.manifest import versions
+
+            key = params_hash((params, n_trials, chunk_size, versions()), inputs)
             self.store.mkdir(parents=True, exist_ok=True)
         results: list[Any] = [None] * count
-        headers, loaded, todo = {}, [], []
-        for c in range(count):
-            if self.store is None:
-                todo.append(c)
-                continue
-            headers[c] = self._header(name, seed, key, c, chunk_trials(n_trials, chunk_size, c))
-            ok, value = self._load(self._path(name, seed, key, c), headers[c])
-            if ok:
-                results[c] = value
-                loaded.append(c)
-            else:
-                todo.append(c)
+        headers, loaded, todo, rejected = self._resume(name, seed, key, n_trials, chunk_size,
+                                                       results)
 
         def finish(c: int, value: Any) -> None:
             results[c] = value
@@ -344,7 +388,7 @@ class CampaignRunner:
             elif todo:
                 self._run_distributed(fn, seed, n_trials, chunk_size, todo, finish, failed)
         return CampaignResult(name, seed, n_trials, chunk_size, results, tuple(todo),
-                              tuple(loaded))
+                              tuple(loaded), tuple(rejected))
 
     def _run_distributed(self, fn, seed, n_trials, chunk_size, todo, finish, failed) -> None:
         from distributed import as_completed
