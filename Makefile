@@ -4,7 +4,6 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-LIB := $(shell find lib/ftcbook -name "*.py")
 export MPLBACKEND := Agg
 
 # Deterministic pipelines (compared by `make verify`) and benchmark pipelines (timed, not compared).
@@ -21,7 +20,7 @@ BENCH_MANIFESTS := data/manipulator/bench_manipulator.manifest.json data/fdi/ben
 DASK_SCHEDULER ?=
 export FTCBOOK_DASK_SCHEDULER := $(DASK_SCHEDULER)
 
-.PHONY: help book test lint browser pipelines bench verify clean distclean
+.PHONY: help book test lint browser pipelines bench verify clean distclean FORCE
 
 help:  ## list the targets
 	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 12
@@ -33,15 +32,20 @@ $(STAMP): environment-requirements.txt pyproject.toml
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $@
 
-# A pipeline re-runs when the hashes of its inputs or the package versions differ from its
-# manifest (file times alone say nothing on a fresh clone).
+# A pipeline re-runs when its manifest is stale: an input changed (its script, a library module
+# it imports, an artifact it read), the import graph reaches a file the manifest lacks, the
+# package versions changed, or one of its artifacts is missing or edited. File times say nothing
+# (on a fresh clone they are all equal), so every manifest's check runs (FORCE) and decides.
 .SECONDEXPANSION:
-data/%.manifest.json: pipelines/$$(notdir $$*).py $(LIB) $(STAMP)
+data/%.manifest.json: pipelines/$$(notdir $$*).py $(STAMP) FORCE
 	@if $(PY) -m ftcbook.book.manifest stale $@; then \
 	  $(PY) pipelines/$(notdir $*).py --out $(dir $@); \
-	else echo "$@: inputs unchanged"; touch $@; fi
+	else echo "$@: up to date"; fi
 
-# The FDI loop replays the governed references that governor_run writes.
+FORCE:
+
+# Pipelines that read another's artifacts run after it (`python -m ftcbook.book.manifest deps
+# data/*/*.manifest.json` prints these rules; tests/book/test_staleness.py checks they agree).
 data/governor/governor_fdi_loop.manifest.json: data/governor/governor_run.manifest.json
 
 book: $(STAMP) pipelines  ## create .venv if needed, run changed pipelines, execute and render the book

@@ -233,14 +233,19 @@ show_table(notation)
 # `data/<folder>/<name>.manifest.json`: the SHA-256 of every input file, the hashes of its
 # artifacts, the seed, and the versions of Python and of the packages that shape the numbers
 # (Drake, Pinocchio, numpy, scipy, cvxpy, CasADi, python-control, Clarabel, HiGHS, SCIP). The
-# inputs are not listed by hand: after its imports a pipeline asks
-# `ftcbook.book.manifest.library_sources()` for the source file of every library module loaded
-# in its process — reached directly or through other modules — and adds its own script and any
-# other pipeline's artifact it reads. In the Makefile a manifest depends on its script and on the
-# library files; when `make` finds one of them newer, it first asks
-# `python -m ftcbook.book.manifest stale <manifest>`, which compares the recorded hashes and
-# versions with the current ones, and re-runs the pipeline only if they differ (otherwise it
-# touches the manifest). File times alone would say nothing on a fresh clone; the hashes do.
+# inputs are not listed by hand: `write_manifest` computes them — the script, every `ftcbook`
+# module it imports directly or through other modules (the static import graph of
+# `ftcbook.book.imports`, read from the sources without running them), and every artifact the
+# pipeline read with `read_json`, with the hash it read. `make pipelines` asks
+# `python -m ftcbook.book.manifest stale <manifest>` about every manifest every time (file times
+# say nothing on a fresh clone; the hashes do). A pipeline re-runs when an input or the package
+# versions changed, when its import graph now reaches a file the manifest lacks, or when one of
+# its artifacts is missing or edited; the one ordering rule (the governor's FDI loop reads the
+# governed references) is tested against the computed dependencies. The other way round, a
+# chapter's `read_json` refuses an artifact that does not match its manifest and names the
+# `make` target that repairs it, so a hand-edited or half-written result never reaches a page.
+# Campaign chunks kept for resuming carry a SHA-256 of their payload: a damaged chunk is
+# recomputed and counted, never loaded.
 #
 # The rest of this section is read from the tree as the page is built (`ftcbook.book.tour`), so
 # it cannot drift. First the library. It has one folder per subject: the *home* of a chapter
@@ -349,9 +354,9 @@ show_table(tour.shape_rows(CHAPTERS), index="chapter", fmt=".2f")
 #    list of what the chapter adds. Check the chapter's shape against the rules above.
 # 4. Anything that takes more than about a minute goes in `pipelines/<name>.py`: an `--out`
 #    argument, fixed seeds, results written with `ftcbook.book.manifest.write_json`, and a
-#    manifest from `write_manifest` whose inputs are the script, `library_sources()` and any
-#    artifact it reads. Add the manifest to `MANIFESTS` in the Makefile (or `BENCH_MANIFESTS` for
-#    timings), and read the results in the chapter with
+#    manifest from `write_manifest` (its inputs are computed: the script's import graph and the
+#    artifacts it read with `read_json`). Add the manifest to `MANIFESTS` in the Makefile (or
+#    `BENCH_MANIFESTS` for timings), and read the results in the chapter with
 #    `read_json("data/<folder>/<file>.json", "pipelines")`.
 # 5. Add the chapter's entry to the source map of Sec. 1 (source, sections, home folder) and its
 #    paragraph to the findings — this page fails without them — and its new symbols to

@@ -72,7 +72,8 @@ NEAR_OFFSETS = (0, 4)
 REQUIRED_METHODS = ("pointwise", "dual")
 ROOT = Path(__file__).resolve().parents[1]
 RUNS = ROOT / "data" / "governor" / "runs.json"
-INPUTS = [Path(__file__), *library_sources(), RUNS]
+INPUTS = [Path(__file__), *library_sources()]
+"""Source files the campaign store is keyed on; the manifest adds the runs.json it read."""
 
 Scenario = list[tuple[int, int, int | None]]
 
@@ -126,6 +127,8 @@ def load_references(path: Path = RUNS) -> tuple[dict[str, tuple[np.ndarray, np.n
     ------
     FileNotFoundError
         If ``runs.json`` is missing (naming the ``make`` target).
+    ftcbook.book.manifest.ArtifactMismatch
+        If it differs from the manifest of ``governor_run`` (edited or stale).
     ValueError
         If a required method is missing or a reference has inconsistent shapes.
     """
@@ -465,7 +468,7 @@ def reference_campaign(runner: CampaignRunner, name: str, design: FDIDesign, xba
     fn = functools.partial(score_chunk, design=design, xbar=xbar, ubar=ubar,
                            scenarios=scenarios, dwell=dwell, separated=separated)
     res = runner.run(f"reference-{name}", fn, n_trials, seed=reference_seed_words(name),
-                     chunk_size=batch, inputs=INPUTS[:-1],
+                     chunk_size=batch, inputs=INPUTS,
                      params={"xbar": xbar, "ubar": ubar, "scenarios": scenarios,
                              "dwell": dwell})
     return summarise(res.chunks, separated, ubar.shape[0], design.tau, dwell, len(scenarios))
@@ -513,6 +516,7 @@ def main(argv: list[str] | None = None) -> int:
             counts = reference_campaign(runner, name, design, xb, ub, scen[name], TRIALS, dwell)
             result["references"][name] = {"source": source, "separation": sep,
                                           "counts": counts}
+        print(runner.store_summary())  # chunks loaded, computed, rejected (damaged) and redone
     result["summary"] = {
         name: {"violating_instants": r["separation"]["violating_instants"],
                "violating_instants_per_sensor": r["separation"]["violating_instants_per_sensor"],
@@ -530,8 +534,7 @@ def main(argv: list[str] | None = None) -> int:
         for name, r in result["references"].items()}
     out: Path = args.out
     path = write_json(out / "fdi_loop.json", result)
-    inputs = INPUTS if args.runs == RUNS else [*INPUTS[:-1], args.runs]
-    write_manifest(out, "governor_fdi_loop", inputs=inputs, artifacts=[path], seed=SEED)
+    write_manifest(out, "governor_fdi_loop", inputs=INPUTS, artifacts=[path], seed=SEED)
     print(f"wrote {path} ({TRIALS * len(refs)} trials, dwell {dwell}, "
           f"{time.perf_counter() - t0:.1f} s)")
     for name, s in result["summary"].items():

@@ -1,10 +1,12 @@
 """The performance appendix's rows, on small hand-made artifacts with known values."""
 
 import json
+from pathlib import Path
 
 import pytest
 
 from ftcbook.book import performance as perf
+from ftcbook.book.manifest import sha256
 
 MACHINE = {"machine": "x86_64", "cpu_count": 4, "platform": "Linux-test", "processor": ""}
 VERSIONS = {"python": "3.11.7", "numpy": "2.4.6", "cvxpy": "1.9.3"}
@@ -18,10 +20,11 @@ def write_tree(root):
             art = {}                                  # the governor's timings keep no machine
         if name == "campaign on Dask":
             art.update(load_average_before=[0.5, 0, 0], load_average_after=[1.25, 0, 0])
-        for path, data in ((b.artifact, art),
-                           (b.manifest, {"platform": "Linux x86_64", "versions": VERSIONS})):
-            (root / path).parent.mkdir(parents=True, exist_ok=True)
-            (root / path).write_text(json.dumps(data))
+        (root / b.artifact).parent.mkdir(parents=True, exist_ok=True)
+        (root / b.artifact).write_text(json.dumps(art))
+        man = {"platform": "Linux x86_64", "versions": VERSIONS,   # the manifest lists the
+               "timing": {Path(b.artifact).name: sha256(root / b.artifact)}}   # artifact
+        (root / b.manifest).write_text(json.dumps(man))
 
 
 def test_machine_rows_read_machine_timing_rule_and_load(tmp_path):
