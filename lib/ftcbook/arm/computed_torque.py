@@ -22,7 +22,7 @@ from ftcbook.arm.newton_euler import (
 )
 from ftcbook.arm.observers import LinearObserver
 from ftcbook.arm.parameters import ArmParameters
-from ftcbook.book.checks import as_batch
+from ftcbook.book.checks import as_batch, finite_array, integer, positive
 
 DOUBLE_INTEGRATOR = (np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]),
                      np.array([[1.0, 0.0]]))
@@ -64,7 +64,10 @@ class ClosedLoop:
     def __init__(self, plant: ArmParameters, model: ArmParameters, K: ArrayLike,
                  observer: LinearObserver, q_ref: ArrayLike) -> None:
         self.plant, self.model, self.observer = plant, model, observer
-        self.K = np.asarray(K, dtype=float).reshape(1, 2)
+        self.K = finite_array(K, "K").reshape(1, 2) if np.size(K) == 2 else \
+            finite_array(K, "K", (1, 2))
+        if not isinstance(observer, LinearObserver):
+            raise TypeError(f"observer must be a LinearObserver; got {type(observer).__name__}")
         self.q_ref = as_batch(q_ref, 3, "q_ref")[0][0]
 
     def control(self, q: NDArray, z: NDArray) -> tuple[NDArray, NDArray, NDArray]:
@@ -93,7 +96,8 @@ class ClosedLoop:
 
     def jacobian(self, s: ArrayLike, h: float = 1e-6) -> NDArray[np.float64]:
         """Central-difference Jacobian of :meth:`rhs` at ``s`` (for local stability)."""
-        s = np.asarray(s, dtype=float)
+        s = finite_array(s, "s", (None,))
+        positive(h, "h")
         cols = [(self.rhs(0.0, s + h * e) - self.rhs(0.0, s - h * e)) / (2 * h)
                 for e in np.eye(len(s))]
         return np.array(cols).T
@@ -119,11 +123,10 @@ def simulate(plant: ArmParameters, model: ArmParameters, K: ArrayLike,
     """
     loop = ClosedLoop(plant, model, K, observer, q_ref)
     q0b, _ = as_batch(q0, 3, "q0")
-    z0 = np.asarray(z0, dtype=float)
-    if z0.shape != (3, observer.order):
-        raise ValueError(f"z0 must have shape (3, {observer.order}); got {z0.shape}")
-    if t_final <= 0:
-        raise ValueError(f"t_final must be positive; got {t_final}")
+    z0 = finite_array(z0, "z0", (3, observer.order))
+    positive(t_final, "t_final")
+    integer(n_samples, "n_samples", 2)
+    positive(rtol, "rtol")
     s0 = np.concatenate([q0b[0], np.zeros(3), z0.ravel()])
     t_eval = np.linspace(0.0, t_final, n_samples)
     sol = solve_ivp(loop.rhs, (0.0, t_final), s0, t_eval=t_eval, rtol=rtol, atol=rtol * 1e-2,
@@ -150,7 +153,7 @@ def observer_stability_margin(arm: ArmParameters, q: ArrayLike,
     ``s`` of ``M^{-1} dG/dq`` (real: ``dG/dq`` is symmetric and ``M`` positive definite).
     Returns ``l2 + min s`` per pose; negative means unstable.
     """
-    L = np.asarray(L, dtype=float).ravel()
+    L = finite_array(L, "L").ravel()
     if L.shape != (2,) or L[0] <= 0 or L[1] <= 0:
         raise ValueError(f"L must be the two positive gains [l1, l2] of eq. (3.49); got {L}")
     qb, single = as_batch(q, 3, "q")

@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftcbook.arm.parameters import R_FIXED, ArmParameters
-from ftcbook.book.checks import as_batch
+from ftcbook.book.checks import as_batch, nonnegative
 
 
 class UnreachableTargetError(ValueError):
@@ -98,6 +98,7 @@ def inverse_kinematics(arm: ArmParameters, p: ArrayLike, tol: float = 1e-12) -> 
     pb, single = as_batch(p, 3, "p")
     if not single:
         raise ValueError(f"p must be one point of shape (3,); got {np.shape(p)}")
+    nonnegative(tol, "tol")
     px, py, pz = pb[0]
     l1, l2, l3 = arm.lengths
     rho = np.hypot(px, pz)

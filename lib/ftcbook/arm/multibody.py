@@ -31,7 +31,7 @@ from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 from pydrake.systems.framework import Context
 
 from ftcbook.arm.parameters import R_FIXED, ArmParameters
-from ftcbook.book.checks import as_batch, same_batch
+from ftcbook.book.checks import as_batch, choice, no_system_exit, positive, same_batch
 
 TOOL_FRAME = "tool"
 """Name of the Drake frame on link 3 at the tool point ``arm.origins[3]``."""
@@ -298,8 +298,8 @@ def drake_inverse_kinematics(arm: ArmParameters, p_target: ArrayLike, q0: ArrayL
     q_init, q_single = as_batch(q0, 3, "q0")
     if not (p_single and q_single):
         raise ValueError("p_target and q0 must each be one point of shape (3,)")
-    if solver not in _SOLVERS:
-        raise ValueError(f"solver must be one of {sorted(_SOLVERS)}; got {solver!r}")
+    choice(solver, sorted(_SOLVERS), "solver")
+    positive(tol, "tol")
     s = _SOLVERS[solver]()
     if not s.available() or not s.enabled():
         raise RuntimeError(f"Drake's {solver} solver is not available in this build")
@@ -314,7 +314,8 @@ def drake_inverse_kinematics(arm: ArmParameters, p_target: ArrayLike, q0: ArrayL
         options.SetOption(s.solver_id(), "tol", tol)
         options.SetOption(s.solver_id(), "constr_viol_tol", tol)
         options.SetOption(s.solver_id(), "print_level", 0)
-    result = s.Solve(ik.prog(), q_init[0], options)
+    with no_system_exit(solver):
+        result = s.Solve(ik.prog(), q_init[0], options)
     if not result.is_success():
         details = result.get_solver_details()
         code = getattr(details, "info", getattr(details, "status", None))

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftcbook.arm.parameters import R_FIXED, ArmParameters
-from ftcbook.book.checks import as_batch, same_batch
+from ftcbook.book.checks import as_batch, positive, same_batch
 
 _RFIXED_T = np.ascontiguousarray(R_FIXED.transpose(0, 2, 1))
 
@@ -229,6 +229,7 @@ def gravity_stiffness(arm: ArmParameters, q: ArrayLike, h: float = 1e-6) -> NDAr
     Symmetric; ``(3, 3)`` or ``(B, 3, 3)``. Accurate to about ``h^2`` times the third derivative.
     """
     qb, single = as_batch(q, 3, "q")
+    positive(h, "h")
     cols = [(gravity_torques(arm, qb + h * e) - gravity_torques(arm, qb - h * e)) / (2 * h)
             for e in np.eye(3)]
     D = np.stack(cols, axis=-1)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array
 from ftcbook.control.linear_design import observer_gain
 
 
@@ -60,7 +61,7 @@ class LinearObserver:
 
 
 def _arrays(A: ArrayLike, B: ArrayLike, C: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
-    A, B, C = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (A, B, C))
+    A, B, C = (np.atleast_2d(finite_array(M, name)) for M, name in ((A, "A"), (B, "B"), (C, "C")))
     n = A.shape[0]
     if A.shape != (n, n) or B.shape[0] != n or C.shape[1] != n:
         raise ValueError(f"shapes do not fit: A {A.shape}, B {B.shape}, C {C.shape}")

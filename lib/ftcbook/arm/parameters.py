@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ftcbook.book.checks import finite_array, finite_matrix, finite_vector, nonnegative
+
 GRAVITY = 9.81
 """Magnitude of gravity, m/s^2, acting along world ``-y``."""
 
@@ -53,18 +55,17 @@ class ArmParameters:
     origins: NDArray[np.float64] = field(init=False)
 
     def __post_init__(self) -> None:
-        lengths = np.asarray(self.lengths, dtype=float)
-        masses = np.asarray(self.masses, dtype=float)
-        com = np.asarray(self.com, dtype=float)
-        inertia = np.asarray(self.inertia, dtype=float)
-        if lengths.shape != (3,) or np.any(lengths <= 0):
+        lengths = finite_vector(self.lengths, "lengths", 3)
+        masses = finite_vector(self.masses, "masses", 3)
+        com = finite_matrix(self.com, (3, 3), "com")
+        inertia = finite_array(self.inertia, "inertia", (3, 3, 3))
+        if np.any(lengths <= 0):
             raise ValueError(f"lengths must be three positive numbers; got {self.lengths!r}")
-        if masses.shape != (3,) or np.any(masses <= 0):
+        if np.any(masses <= 0):
             raise ValueError(f"masses must be three positive numbers; got {self.masses!r}")
-        if com.shape != (3, 3):
-            raise ValueError(f"com must have shape (3, 3); got {com.shape}")
-        if inertia.shape != (3, 3, 3):
-            raise ValueError(f"inertia must have shape (3, 3, 3); got {inertia.shape}")
+        object.__setattr__(self, "gravity", nonnegative(self.gravity, "gravity"))
+        if not isinstance(self.name, str):
+            raise TypeError(f"name must be a string; got {type(self.name).__name__}")
         for i, J in enumerate(inertia):
             if not np.allclose(J, J.T, atol=1e-12):
                 raise ValueError(f"inertia of link {i + 1} is not symmetric")

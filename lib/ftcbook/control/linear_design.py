@@ -11,10 +11,14 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array
+
 
 def _matrices(A: ArrayLike, M: ArrayLike, name: str, transpose: bool) -> tuple[NDArray, NDArray]:
-    A = np.atleast_2d(np.asarray(A, dtype=float))
-    M = np.atleast_2d(np.asarray(M, dtype=float))
+    A = np.atleast_2d(finite_array(A, "A", nonempty=False))
+    M = np.atleast_2d(finite_array(M, name, nonempty=False))
+    if A.size == 0:
+        raise ValueError(f"A must not be empty; got shape {A.shape}")
     n = A.shape[0]
     if A.shape != (n, n):
         raise ValueError(f"A must be square; got shape {A.shape}")
@@ -28,9 +32,13 @@ def _matrices(A: ArrayLike, M: ArrayLike, name: str, transpose: bool) -> tuple[N
 
 
 def _poles(poles: ArrayLike, n: int) -> NDArray[np.complex128]:
+    if isinstance(poles, (str, bytes)):
+        raise TypeError(f"poles must be numbers; got {poles!r}")
     p = np.atleast_1d(np.asarray(poles, dtype=complex))
     if p.shape != (n,):
         raise ValueError(f"expected {n} poles; got {p.shape[0] if p.ndim == 1 else p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"poles must be finite; got {p.tolist()}")
     for z in p[np.abs(p.imag) > 0]:
         if not np.any(np.isclose(p, np.conj(z))):
             raise ValueError(f"complex pole {z} has no conjugate; the gain would be complex")

@@ -26,6 +26,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
+from ftcbook.book.checks import finite_array
+
 
 class InfeasibleDesign(RuntimeError):
     """The LMI has no solution for the requested decay rate."""
@@ -44,12 +46,12 @@ class DelayedFeedbackDesign:
 
 def extended_system(A: ArrayLike, B: ArrayLike, tau: int) -> tuple[NDArray, NDArray, NDArray]:
     """``(A_e, B_e, C_e)`` of the delayed loop of eq. (7) on ``(z_k, ..., z_{k-tau+1})``."""
-    A = np.atleast_2d(np.asarray(A, dtype=float))
-    B = np.atleast_2d(np.asarray(B, dtype=float))
+    A = np.atleast_2d(finite_array(A, "A"))
+    B = np.atleast_2d(finite_array(B, "B"))
     n = A.shape[0]
     if A.shape != (n, n) or B.shape[0] != n:
         raise ValueError(f"A must be square and B must have {n} rows; got {A.shape}, {B.shape}")
-    if int(tau) != tau or tau < 1:
+    if isinstance(tau, bool) or int(tau) != tau or tau < 1:
         raise ValueError(f"tau must be a positive integer; got {tau!r}")
     N = n * tau
     Ae = np.zeros((N, N))

@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array
 from ftcbook.fdi import example as ex
 from ftcbook.fdi.gains import paper_observer_gains
 from ftcbook.fdi.lifted import (
@@ -170,8 +171,10 @@ def _box_set(bound: float | ArrayLike | Zonotope, dim: int, name: str) -> Zonoto
         if bound.dim != dim:
             raise ValueError(f"{name} must have dimension {dim}; got {bound.dim}")
         return bound
-    r = np.broadcast_to(np.asarray(bound, dtype=float), (dim,))
-    return Zonotope.from_box(r)
+    r = finite_array(bound, name)
+    if r.ndim > 1 or r.size not in (1, dim) or np.any(r < 0):
+        raise ValueError(f"{name} must be one bound >= 0 or {dim} of them; got {bound!r}")
+    return Zonotope.from_box(np.broadcast_to(r, (dim,)))
 
 
 def _star(S: Zonotope, n: int, tau: int) -> tuple[tuple[Zonotope, ...], Zonotope, str]:

@@ -14,6 +14,7 @@ from itertools import permutations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array
 from ftcbook.control.linear_design import observer_gain
 from ftcbook.fdi import example as ex
 
@@ -52,9 +53,9 @@ class GainMatch:
 
 def observer_error_poles(A: ArrayLike, L: ArrayLike, C: ArrayLike) -> NDArray[np.complex128]:
     """Eigenvalues of ``A - L C``, the poles of the estimation error (5), sorted by real part."""
-    A = np.asarray(A, dtype=float)
-    L = np.atleast_2d(np.asarray(L, dtype=float))
-    C = np.atleast_2d(np.asarray(C, dtype=float))
+    A = finite_array(A, "A")
+    L = np.atleast_2d(finite_array(L, "L"))
+    C = np.atleast_2d(finite_array(C, "C"))
     n = A.shape[0]
     if A.shape != (n, n) or L.shape[0] != n or C.shape != (L.shape[1], n):
         raise ValueError(f"expected A (n, n), L (n, p), C (p, n); got {A.shape}, {L.shape}, "
@@ -64,8 +65,12 @@ def observer_error_poles(A: ArrayLike, L: ArrayLike, C: ArrayLike) -> NDArray[np
 
 def pole_range_violation(poles: ArrayLike, pole_range: tuple[float, float]) -> float:
     """How far real poles fall outside ``[lo, hi]`` (0 if inside; inf if any pole is complex)."""
+    if isinstance(poles, (str, bytes)):
+        raise TypeError(f"poles must be numbers; got {poles!r}")
     p = np.asarray(poles, dtype=complex)
-    lo, hi = pole_range
+    if p.ndim != 1 or p.size == 0 or not np.all(np.isfinite(p)):
+        raise ValueError(f"poles must be a non-empty finite vector; got {poles!r}")
+    lo, hi = finite_array(pole_range, "pole_range", (2,))
     if np.any(np.abs(p.imag) > 1e-9):
         return float("inf")
     r = p.real

@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array, positive
 from ftcbook.control.linear_design import observability_matrix
 
 
@@ -43,7 +44,7 @@ class UnobservablePair(ValueError):
 
 
 def _matrix(M: ArrayLike, name: str) -> NDArray[np.float64]:
-    a = np.asarray(M, dtype=float)
+    a = finite_array(M, name, nonempty=False)
     if a.ndim == 1:
         a = a[None, :]
     if a.ndim != 2:
@@ -307,6 +308,7 @@ def require_invertible_theta(C: ArrayLike, A: ArrayLike, tau: int,
         raise ThetaNotInvertible(
             f"Theta^tau_(C,A) is {T.shape[0]} x {T.shape[1]} for tau = {tau}: expected square "
             f"(p tau = n = {T.shape[1]}); choose tau = n / p")
+    positive(max_condition, "max_condition")
     cond = np.linalg.cond(T)
     if not np.isfinite(cond) or cond > max_condition:
         raise ThetaNotInvertible(f"Theta^tau_(C,A) is singular for tau = {tau} (condition number "

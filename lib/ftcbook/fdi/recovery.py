@@ -11,7 +11,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ftcbook.book.checks import finite_array, integer
 from ftcbook.fdi.design import FDIDesign
+from ftcbook.fdi.residuals import sensor_index
 from ftcbook.sets.zonotope import Zonotope
 
 
@@ -24,6 +26,10 @@ def fault_error_bound(design: FDIDesign, i: int, xbar_fault: ArrayLike) -> Zonot
     healthy estimators), this propagates the zonotope over the reference states ``xbar_fault``
     (shape (D, n), the reference at the ``D`` faulty samples) and returns the set at recovery.
     """
+    i = sensor_index(design, i)
+    xbar_fault = finite_array(xbar_fault, "xbar_fault", nonempty=False)
+    if xbar_fault.shape[-1] != design.n:
+        raise ValueError(f"xbar_fault must have shape (D, {design.n}); got {xbar_fault.shape}")
     F = design.A - design.L[i] @ design.C[i]
     LC = design.L[i] @ design.C[i]
     lo, hi = design.tracking_star.interval_hull()
@@ -48,6 +54,10 @@ def recovery_steps(design: FDIDesign, i: int, X0: Zonotope, max_steps: int = 10_
     ValueError
         If it does not happen within ``max_steps``.
     """
+    i = sensor_index(design, i)
+    integer(max_steps, "max_steps", 0)
+    if not isinstance(X0, Zonotope) or X0.dim != design.n:
+        raise TypeError(f"X0 must be a Zonotope of dimension {design.n}; got {X0!r:.80}")
     F = design.A - design.L[i] @ design.C[i]
     S = design.estimation[i].Omega
     H, h = S.halfspaces()

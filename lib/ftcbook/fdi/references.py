@@ -9,6 +9,16 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite, finite_array, finite_matrix, integer, nonnegative, positive
+
+
+def _system(A: ArrayLike, B: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``A`` (n, n) and ``B`` (n, m) as finite float arrays."""
+    A = finite_matrix(A, None, "A")
+    if A.shape[0] != A.shape[1]:
+        raise ValueError(f"A must be square; got shape {A.shape}")
+    return A, finite_matrix(B, (A.shape[0], None), "B")
+
 
 def require_nominal_reference(A: ArrayLike, B: ArrayLike, xbar: ArrayLike, ubar: ArrayLike,
                               tol: float = 1e-9) -> None:
@@ -16,10 +26,10 @@ def require_nominal_reference(A: ArrayLike, B: ArrayLike, xbar: ArrayLike, ubar:
 
     ``xbar`` has shape (T + 1, n), ``ubar`` (T, m).
     """
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
-    xbar = np.asarray(xbar, dtype=float)
-    ubar = np.asarray(ubar, dtype=float)
+    A, B = _system(A, B)
+    xbar = finite_array(xbar, "xbar")
+    ubar = finite_array(ubar, "ubar", nonempty=False)
+    nonnegative(tol, "tol")
     n, m = A.shape[0], B.shape[1]
     if xbar.ndim != 2 or xbar.shape[1] != n or ubar.shape != (xbar.shape[0] - 1, m):
         raise ValueError(f"expected x_bar of shape (T+1, {n}) and u_bar of shape (T, {m}); got "
@@ -35,10 +45,9 @@ def require_nominal_reference(A: ArrayLike, B: ArrayLike, xbar: ArrayLike, ubar:
 def reference_from_inputs(A: ArrayLike, B: ArrayLike, x0: ArrayLike,
                           ubar: ArrayLike) -> NDArray[np.float64]:
     """States ``x_bar_0..T`` of (2) from ``x_bar_0`` and ``u_bar_0..T-1``; shape (T + 1, n)."""
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
-    ubar = np.asarray(ubar, dtype=float)
-    x = [np.asarray(x0, dtype=float)]
+    A, B = _system(A, B)
+    ubar = finite_array(ubar, "ubar", (None, B.shape[1]), nonempty=False)
+    x = [finite_array(x0, "x0", (A.shape[0],))]
     for u in ubar:
         x.append(A @ x[-1] + B @ u)
     return np.array(x)
@@ -54,9 +63,8 @@ def reference_through(A: ArrayLike, B: ArrayLike,
     ValueError
         If some step cannot be reached exactly.
     """
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
-    X = np.asarray(states, dtype=float)
+    A, B = _system(A, B)
+    X = finite_matrix(states, (None, A.shape[0]), "states")
     U = np.linalg.lstsq(B, (X[1:] - X[:-1] @ A.T).T, rcond=None)[0].T
     require_nominal_reference(A, B, X, U, tol=1e-9)
     return X, U
@@ -67,7 +75,11 @@ def circle_reference(A: ArrayLike, B: ArrayLike, radius: float, steps_per_turn: 
                      center: ArrayLike = (0.0, 0.0)) -> tuple[NDArray, NDArray]:
     """Points on a circle, ``x_bar_k = c + radius (cos, sin)(phase + 2 pi k / steps_per_turn)``,
     made a nominal reference by :func:`reference_through`."""
-    k = np.arange(T + 1)
+    finite(radius, "radius")
+    positive(steps_per_turn, "steps_per_turn")
+    finite(phase, "phase")
+    finite_array(center, "center", (2,))
+    k = np.arange(integer(T, "T", 0) + 1)
     ang = phase + 2 * np.pi * k / steps_per_turn
     X = np.asarray(center, dtype=float) + radius * np.column_stack([np.cos(ang), np.sin(ang)])
     return reference_through(A, B, X)
@@ -76,5 +88,5 @@ def circle_reference(A: ArrayLike, B: ArrayLike, radius: float, steps_per_turn: 
 def setpoint_reference(A: ArrayLike, B: ArrayLike, x_set: ArrayLike,
                        T: int) -> tuple[NDArray, NDArray]:
     """A constant reference ``x_bar_k = x_set`` with ``(I - A) x_set = B u_set`` (eq. (2))."""
-    X = np.tile(np.asarray(x_set, dtype=float), (T + 1, 1))
+    X = np.tile(finite_array(x_set, "x_set", (None,)), (integer(T, "T", 0) + 1, 1))
     return reference_through(A, B, X)

@@ -11,14 +11,15 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array, integer, nonnegative
 from ftcbook.fdi.design import FDIDesign
 from ftcbook.fdi.membership import MEMBERSHIP_TOL
 from ftcbook.sets.zonotope import Zonotope
 
 
 def _windows(design: FDIDesign, xbar: ArrayLike, ubar: ArrayLike) -> tuple[NDArray, NDArray]:
-    xbar = np.asarray(xbar, dtype=float)
-    ubar = np.asarray(ubar, dtype=float)
+    xbar = finite_array(xbar, "xbar_past")
+    ubar = finite_array(ubar, "ubar_window")
     n, m, tau = design.n, design.B.shape[1], design.tau
     if xbar.shape[-1] != n:
         raise ValueError(f"x_bar_(k-tau) must have last axis {n}; got shape {xbar.shape}")
@@ -28,6 +29,11 @@ def _windows(design: FDIDesign, xbar: ArrayLike, ubar: ArrayLike) -> tuple[NDArr
     return xbar, ubar.reshape(*ubar.shape[:-2], tau * m)
 
 
+def sensor_index(design: FDIDesign, i: object) -> int:
+    """``i`` as a sensor index of ``design``: an integer in ``0..n_sensors - 1``."""
+    return integer(i, "sensor index i", 0, design.n_sensors - 1)
+
+
 def reference_output(design: FDIDesign, i: int, xbar_past: ArrayLike,
                      ubar_window: ArrayLike) -> NDArray[np.float64]:
     """``y_bar^i = Theta^tau_{C^i,A} x_bar_{k-tau} + Phi^tau_{C^i,A,B} u_bar_{[k-tau,k-1]}``.
@@ -35,6 +41,7 @@ def reference_output(design: FDIDesign, i: int, xbar_past: ArrayLike,
     The left-hand side of (17): the outputs of sensor ``i`` over ``[k-tau+1, k]`` that the
     reference predicts. ``xbar_past`` has shape (..., n), ``ubar_window`` (..., tau, m).
     """
+    i = sensor_index(design, i)
     x, u = _windows(design, xbar_past, ubar_window)
     return x @ design.theta[i].T + u @ design.phi_B[i].T
 
@@ -46,7 +53,7 @@ def residual(design: FDIDesign, i: int, y_window: ArrayLike, xbar_past: ArrayLik
     ``y_window`` has shape (..., tau, p) (oldest first), the others as in
     :func:`reference_output`; the result has shape (..., p tau).
     """
-    y = np.asarray(y_window, dtype=float)
+    y = finite_array(y_window, "y_window")
     if y.shape[-2:] != (design.tau, design.p):
         raise ValueError(f"y^i_[k-tau+1,k] must end with shape ({design.tau}, {design.p}); "
                          f"got {y.shape}")
@@ -69,7 +76,8 @@ def fault_flags(design: FDIDesign, residuals: ArrayLike,
 
     ``residuals`` has shape (..., n_sensors, p tau); the result (..., n_sensors).
     """
-    r = np.asarray(residuals, dtype=float)
+    r = finite_array(residuals, "residuals")
+    nonnegative(tol, "tol")
     if r.shape[-2:] != (design.n_sensors, design.p * design.tau):
         raise ValueError(f"residuals must end with shape ({design.n_sensors}, "
                          f"{design.p * design.tau}); got {r.shape}")

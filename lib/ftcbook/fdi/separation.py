@@ -10,18 +10,19 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite, finite_array, integer
 from ftcbook.fdi.design import FDIDesign
 from ftcbook.fdi.lifted import require_invertible_theta
 from ftcbook.fdi.references import require_nominal_reference
-from ftcbook.fdi.residuals import reference_output
+from ftcbook.fdi.residuals import reference_output, sensor_index
 from ftcbook.sets.zonotope import Zonotope
 
 
 def reference_outputs(design: FDIDesign, xbar: ArrayLike, ubar: ArrayLike) -> NDArray[np.float64]:
     """``y_bar^i_k`` for every ``k`` and sensor; shape (T + 1, n_sensors, p tau), NaN for
     ``k < tau`` (no full window)."""
-    xbar = np.asarray(xbar, dtype=float)
-    ubar = np.asarray(ubar, dtype=float)
+    xbar = finite_array(xbar, "xbar")
+    ubar = finite_array(ubar, "ubar", nonempty=False)
     require_nominal_reference(design.A, design.B, xbar, ubar)
     T1, tau = xbar.shape[0], design.tau
     out = np.full((T1, design.n_sensors, design.p * tau), np.nan)
@@ -52,6 +53,7 @@ def separation_margins(design: FDIDesign, xbar: ArrayLike,
 def separation_holds(design: FDIDesign, xbar: ArrayLike, ubar: ArrayLike,
                      margin: float = 0.0) -> bool:
     """Whether (17) holds with at least ``margin`` for every sensor and every ``k >= tau``."""
+    finite(margin, "margin")
     m = separation_margins(design, xbar, ubar)
     return bool(np.all(m[design.tau:] > margin))
 
@@ -63,14 +65,14 @@ def obstacle_in_state_plane(design: FDIDesign, i: int) -> Zonotope:
     (:func:`state_plane_point`). Raises :class:`ftcbook.fdi.lifted.ThetaNotInvertible` if
     ``Theta`` is not square and invertible.
     """
-    T = require_invertible_theta(design.C[i], design.A, design.tau)
+    T = require_invertible_theta(design.C[sensor_index(design, i)], design.A, design.tau)
     return np.linalg.inv(T) @ design.obstacles[i]
 
 
 def state_plane_point(design: FDIDesign, i: int, xbar_past: ArrayLike,
                       ubar_window: ArrayLike) -> NDArray[np.float64]:
     """``x_bar_{k-tau} + (Theta^tau_{C^i,A})^{-1} Phi^tau_{C^i,A,B} u_bar_{[k-tau,k-1]}``."""
-    T = require_invertible_theta(design.C[i], design.A, design.tau)
+    T = require_invertible_theta(design.C[sensor_index(design, i)], design.A, design.tau)
     return np.linalg.solve(T, reference_output(design, i, xbar_past, ubar_window).T).T
 
 
@@ -85,12 +87,12 @@ def obstacle_halfspaces(design: FDIDesign, i: int,
     the small H-representation a governor with the inner LP (25) wants. Planar obstacles only
     in that case.
     """
-    Ob = design.obstacles[i]
+    Ob = design.obstacles[sensor_index(design, i)]
     if n_directions is None:
         return Ob.halfspaces()
     if Ob.dim != 2:
         raise ValueError(f"n_directions needs a planar obstacle; this one has dim {Ob.dim}")
-    if n_directions < 3:
+    if integer(n_directions, "n_directions") < 3:
         raise ValueError(f"n_directions must be >= 3 for a bounded polygon; got {n_directions}")
     ang = 2 * np.pi * np.arange(n_directions) / n_directions
     H = np.column_stack([np.cos(ang), np.sin(ang)])

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import choice, finite_array, integer
 from ftcbook.sets.zonotope import Zonotope
 
 NOISE_MODES = ("vertex", "uniform", "mixed", "zero")
@@ -25,10 +26,12 @@ def box_noise(rng: np.random.Generator, bound: float | ArrayLike, shape: tuple[i
     ``mode`` is one of :data:`NOISE_MODES` or a boolean array over trials (True = vertices);
     ``'mixed'`` draws, for each trial, whether it uses vertices or uniform interior points.
     """
-    b = np.asarray(bound, dtype=float)
+    b = finite_array(bound, "bound", nonempty=False)
+    if np.any(b < 0):
+        raise ValueError(f"bound must be >= 0; got {bound!r}")
+    shape = tuple(integer(s, "shape entries", 0) for s in shape)
     if isinstance(mode, str):
-        if mode not in NOISE_MODES:
-            raise ValueError(f"noise mode must be one of {NOISE_MODES}; got {mode!r}")
+        choice(mode, NOISE_MODES, "noise mode")
         if mode == "zero":
             return np.zeros(shape)
         if mode == "vertex":
@@ -56,6 +59,8 @@ def fault_mask(faults: Sequence[tuple[int, int, int | None]] | ArrayLike, n_tria
     ``faults`` is a list of ``(sensor, onset, end)`` applied to every trial (``end`` exclusive,
     ``None`` = permanent), or already a mask of shape (T, S) or (n_trials, T, S).
     """
+    n_trials, T = integer(n_trials, "n_trials", 1), integer(T, "T", 0)
+    n_sensors = integer(n_sensors, "n_sensors", 1)
     if isinstance(faults, np.ndarray) and faults.dtype == bool:
         m = np.broadcast_to(faults, (n_trials, T, n_sensors))
         return np.array(m)
@@ -63,7 +68,8 @@ def fault_mask(faults: Sequence[tuple[int, int, int | None]] | ArrayLike, n_tria
     for f in faults:
         if len(f) != 3:
             raise ValueError(f"a fault is (sensor, onset, end); got {f!r}")
-        s, on, end = f
+        s, on = integer(f[0], "fault sensor"), integer(f[1], "fault onset")
+        end = None if f[2] is None else integer(f[2], "fault end")
         if not 0 <= s < n_sensors:
             raise ValueError(f"fault sensor {s} out of range 0..{n_sensors - 1}")
         if not 0 <= on < T or (end is not None and end <= on):

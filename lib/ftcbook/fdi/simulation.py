@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import choice, finite_array, integer
 from ftcbook.fdi.design import FDIDesign
 from ftcbook.fdi.membership import Membership
 from ftcbook.fdi.references import require_nominal_reference
@@ -133,12 +134,9 @@ def _checked_run(design: FDIDesign, xbar: ArrayLike, ubar: ArrayLike, n_trials: 
     xbar = np.asarray(xbar, dtype=float)
     ubar = np.asarray(ubar, dtype=float)
     require_nominal_reference(design.A, design.B, xbar, ubar)
-    if int(n_trials) < 1:
-        raise ValueError(f"n_trials must be >= 1; got {n_trials}")
-    if not isinstance(dwell, (int, np.integer)) or dwell < 0:
-        raise ValueError(f"dwell must be an integer >= 0; got {dwell!r}")
-    if initial not in ("random", "zero"):
-        raise ValueError(f"initial must be 'random' or 'zero'; got {initial!r}")
+    integer(n_trials, "n_trials", 1)
+    integer(dwell, "dwell", 0)
+    choice(initial, ("random", "zero"), "initial")
     return xbar, ubar
 
 
@@ -147,10 +145,7 @@ def _given(a: ArrayLike | None, shape: tuple[int, ...], name: str,
     """``a`` checked to have ``shape``, or ``make()`` when it is not given."""
     if a is None:
         return make()
-    a = np.asarray(a, dtype=float)
-    if a.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}; got {a.shape}")
-    return a
+    return finite_array(a, name, shape, nonempty=False)
 
 
 def _signals(design: FDIDesign, rng: np.random.Generator, Bt: int, T: int, noise: str | NDArray,

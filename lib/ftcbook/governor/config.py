@@ -14,6 +14,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from ftcbook.book.checks import (
+    choice,
+    finite_array,
+    in_interval,
+    integer,
+    nonnegative,
+    positive,
+)
 from ftcbook.fdi import example as ex
 
 if TYPE_CHECKING:
@@ -87,32 +95,33 @@ class GovernorConfig:
     mpcc_tol: float = 1e-6
 
     def __post_init__(self) -> None:
-        if self.Np < 1 or self.N < 1:
-            raise ValueError(f"N and Np must be >= 1; got N={self.N}, Np={self.Np}")
-        if self.u_bound <= 0 or self.x_bound <= 0:
-            raise ValueError("u_bound and x_bound must be positive")
-        if self.Q <= 0 or self.R < 0:
-            raise ValueError("Q must be > 0 and R >= 0")
-        if self.margin < 0:
-            raise ValueError(f"margin must be >= 0; got {self.margin}")
-        if self.facet_iterations < 1:
-            raise ValueError("facet_iterations must be >= 1")
-        if self.nlp_solver not in ("ipopt", "snopt"):
-            raise ValueError(f"nlp_solver must be 'ipopt' or 'snopt'; got {self.nlp_solver!r}")
-        if isinstance(self.inflate, str) and self.inflate != "a_priori":
-            raise ValueError(f"inflate must be a number, a sequence or 'a_priori'; "
-                             f"got {self.inflate!r}")
-        if self.dual_form not in ("polar", "mu"):
-            raise ValueError(f"dual_form must be 'polar' or 'mu'; got {self.dual_form!r}")
-        if self.du_bound is not None and self.du_bound <= 0:
-            raise ValueError("du_bound must be positive")
-        if not 0 < self.mpcc_sigma_min <= self.mpcc_sigma0:
+        integer(self.N, "N", 1)
+        integer(self.Np, "Np", 1)
+        positive(self.u_bound, "u_bound")
+        positive(self.x_bound, "x_bound")
+        positive(self.Q, "Q")
+        nonnegative(self.R, "R")
+        nonnegative(self.margin, "margin")
+        if self.n_directions is not None:
+            integer(self.n_directions, "n_directions", 3)
+        integer(self.facet_iterations, "facet_iterations", 1)
+        choice(self.nlp_solver, ("ipopt", "snopt"), "nlp_solver")
+        if isinstance(self.inflate, str):
+            choice(self.inflate, ("a_priori",), "inflate")
+        else:
+            nonneg = finite_array(self.inflate, "inflate", nonempty=False)
+            if nonneg.ndim > 1 or np.any(nonneg < 0):
+                raise ValueError(f"inflate must be a number >= 0, a sequence of them or "
+                                 f"'a_priori'; got {self.inflate!r}")
+        choice(self.dual_form, ("polar", "mu"), "dual_form")
+        if self.du_bound is not None:
+            positive(self.du_bound, "du_bound")
+        positive(self.mpcc_sigma0, "mpcc_sigma0")
+        if not 0 < positive(self.mpcc_sigma_min, "mpcc_sigma_min") <= self.mpcc_sigma0:
             raise ValueError(f"need 0 < mpcc_sigma_min <= mpcc_sigma0; got "
                              f"{self.mpcc_sigma_min}, {self.mpcc_sigma0}")
-        if not 0 < self.mpcc_shrink < 1:
-            raise ValueError(f"mpcc_shrink must lie in (0, 1); got {self.mpcc_shrink}")
-        if not 0 < self.mpcc_tol < 1:
-            raise ValueError(f"mpcc_tol must lie in (0, 1); got {self.mpcc_tol}")
+        in_interval(self.mpcc_shrink, "mpcc_shrink", 0, 1, (False, False))
+        in_interval(self.mpcc_tol, "mpcc_tol", 0, 1, (False, False))
 
 
 @dataclass(frozen=True)

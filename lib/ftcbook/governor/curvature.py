@@ -16,6 +16,7 @@ import itertools
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array, nonnegative, positive
 from ftcbook.fdi import example as ex
 from ftcbook.fdi.design import FDIDesign
 from ftcbook.governor.slow_model import SlowModel, mapped_point_matrices
@@ -34,9 +35,9 @@ def curvature_bound(design: FDIDesign, model: SlowModel, u_bound: float = ex.U_B
     """
     mapped_point_matrices(design, model.N)  # checks N >= tau
     n, m, N, tau = model.n, model.m, model.N, design.tau
-    du = 2 * u_bound if du_bound is None else float(du_bound)
-    if u_bound <= 0 or x_bound <= 0 or du < 0:
-        raise ValueError("bounds must be positive")
+    positive(u_bound, "u_bound")
+    positive(x_bound, "x_bound")
+    du = 2 * u_bound if du_bound is None else nonnegative(du_bound, "du_bound")
     out = np.zeros(design.n_sensors)
     if N == 1:
         return out
@@ -68,9 +69,11 @@ def curvature_bound(design: FDIDesign, model: SlowModel, u_bound: float = ex.U_B
 
 def point_segment_distance(P: ArrayLike, a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
     """Euclidean distance of the points ``P`` (k, d) from the segment ``[a, b]``."""
-    P = np.atleast_2d(np.asarray(P, dtype=float))
-    a = np.asarray(a, dtype=float)
-    d = np.asarray(b, dtype=float) - a
+    a = finite_array(a, "a", (None,))
+    P = np.atleast_2d(finite_array(P, "P"))
+    if P.ndim != 2 or P.shape[1] != a.size:
+        raise ValueError(f"P must have shape (k, {a.size}); got {P.shape}")
+    d = finite_array(b, "b", a.shape) - a
     dd = float(d @ d)
     t = np.zeros(P.shape[0]) if dd == 0 else np.clip((P - a) @ d / dd, 0.0, 1.0)
     return np.linalg.norm(P - (a + t[:, None] * d), axis=1)

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
 
+from ftcbook.book.checks import no_system_exit
 from ftcbook.governor.config import GovernorConfig, Plan, segment_qp_fallback, solved_plan
 from ftcbook.governor.obstacles import Polytope
 from ftcbook.governor.pointwise import facet_qp, point_pairs, segment_qp
@@ -62,7 +63,8 @@ def dual_plan(step: StepProblem, config: GovernorConfig, vertices: Sequence[NDAr
     name = config.nlp_solver
     solver = IpoptSolver() if name == "ipopt" else SnoptSolver()
     opts = ipopt_options() if name == "ipopt" else SolverOptions()
-    res = solver.Solve(prog, initial_vector(prog, init_pairs), opts)
+    with no_system_exit(name):
+        res = solver.Solve(prog, initial_vector(prog, init_pairs), opts)
     dt = time.perf_counter() - t0
     if res.is_success():
         return solved_plan(step, res.GetSolution(U), dt, name, str(res.get_solution_result()))

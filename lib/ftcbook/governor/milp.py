@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import Bounds, LinearConstraint, milp
 
+from ftcbook.book.checks import positive
 from ftcbook.governor.baseline_solution import BaselineSolution, SolverFailure, finish, number
 from ftcbook.governor.step import StepProblem
 
@@ -65,7 +66,7 @@ class PWLCost:
     ratio: float = 1.25
 
     def __post_init__(self) -> None:
-        if not (self.e_min > 0 and self.ratio > 1):
+        if not (positive(self.e_min, "e_min") > 0 and positive(self.ratio, "ratio") > 1):
             raise ValueError(f"need e_min > 0 and ratio > 1; got {self.e_min}, {self.ratio}")
 
     @property

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array
 from ftcbook.fdi.design import FDIDesign
 from ftcbook.fdi.separation import obstacle_halfspaces
 
@@ -71,7 +72,10 @@ def governor_obstacles(design: FDIDesign, n_directions: int | None = 32,
     """The obstacles of (17) as :class:`Polytope`: circumscribed ``n_directions``-gons
     (``None``: the exact H-representations), optionally inflated per sensor (Remark 6)."""
     S = design.n_sensors
-    delta = np.broadcast_to(np.asarray(inflate, dtype=float), (S,))
+    delta = finite_array(inflate, "inflate")
+    if np.any(delta < 0) or delta.size not in (1, S) or delta.ndim > 1:
+        raise ValueError(f"inflate must be one number >= 0 or {S} of them; got {inflate!r}")
+    delta = np.broadcast_to(delta, (S,))
     out = []
     for i in range(S):
         H, h = obstacle_halfspaces(design, i, n_directions)

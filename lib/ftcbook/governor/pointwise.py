@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
+from ftcbook.book.checks import no_system_exit
 from ftcbook.governor.config import GovernorConfig, Plan
 from ftcbook.governor.program import base_program, quiet_symbolic, warm_start
 from ftcbook.governor.step import StepProblem
@@ -94,7 +95,8 @@ def facet_qp(step: StepProblem, config: GovernorConfig, U_warm: NDArray,
             detail = "previous point not beyond the selected facet"
             continue
         prog, U = built
-        res = ClarabelSolver().Solve(prog)
+        with no_system_exit("Clarabel"):
+            res = ClarabelSolver().Solve(prog)
         if not res.is_success():
             detail = f"Clarabel: {res.get_solution_result()}"
             U_cur = U_warm if best is None else best.U

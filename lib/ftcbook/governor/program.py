@@ -18,15 +18,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydrake.solvers import IpoptSolver, MathematicalProgram, SolverOptions
 
+from ftcbook.book.checks import no_system_exit
 from ftcbook.governor.step import StepProblem
 
 
 def quiet_symbolic(fn):
-    """numpy emits spurious 'invalid value' warnings on object arrays of Drake expressions."""
+    """numpy emits spurious 'invalid value' warnings on object arrays of Drake expressions;
+    a Drake assertion (``SystemExit``) becomes :class:`ftcbook.book.checks.SolverExit`."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
-        with np.errstate(invalid="ignore"):
+        with np.errstate(invalid="ignore"), no_system_exit("Drake"):
             return fn(*args, **kwargs)
 
     return wrapper

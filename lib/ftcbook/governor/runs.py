@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array, integer
 from ftcbook.fdi import example as ex
 from ftcbook.fdi.design import FDIDesign, paper_design
 from ftcbook.governor.certificate import StepCertificate, certify_run
@@ -87,8 +88,9 @@ def fallback_step(last_plan: ArrayLike, age: int) -> NDArray[np.float64]:
     ValueError
         If the plan has no input left (``age + 1 >= Np``): the caller must stop.
     """
-    P = np.asarray(last_plan, dtype=float)
-    if P.ndim != 2 or age + 1 >= P.shape[0] or age < 0:
+    P = finite_array(last_plan, "last_plan", nonempty=False)
+    age = integer(age, "age", 0)
+    if P.ndim != 2 or age + 1 >= P.shape[0]:
         raise ValueError(f"no planned input left: plan of {P.shape[0] if P.ndim == 2 else 0} "
                          f"inputs already used {age + 1} time(s)")
     return P[age + 1]
@@ -129,7 +131,7 @@ def check_run(method: str, methods: Sequence[str], n_steps: int) -> None:
     """Raise ValueError on an unknown ``method`` or a bad ``n_steps``."""
     if method not in methods:
         raise ValueError(f"method must be one of {tuple(methods)}; got {method!r}")
-    if not isinstance(n_steps, (int, np.integer)) or n_steps < 1:
+    if not isinstance(n_steps, (int, np.integer)) or isinstance(n_steps, bool) or n_steps < 1:
         raise ValueError(f"n_steps must be an integer >= 1; got {n_steps!r}")
 
 

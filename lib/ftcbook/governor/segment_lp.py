@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 
+from ftcbook.book.checks import finite_array
 from ftcbook.governor.obstacles import Polytope
 
 
@@ -44,6 +45,13 @@ class SegmentLP:
     nu: float
 
 
+def _segment(P: Polytope, a: ArrayLike,
+             b: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The end points ``a``, ``b`` as finite vectors of ``P``'s dimension."""
+    d = P.H.shape[1]
+    return finite_array(a, "a", (d,)), finite_array(b, "b", (d,))
+
+
 def segment_lp(P: Polytope, a: ArrayLike, b: ArrayLike) -> SegmentLP:
     """Solve the LP (25) for the segment ``alpha a + (1 - alpha) b``, ``alpha in [0, 1]``.
 
@@ -56,8 +64,7 @@ def segment_lp(P: Polytope, a: ArrayLike, b: ArrayLike) -> SegmentLP:
     LPFailure
         If HiGHS does not report an optimal solution.
     """
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
+    a, b = _segment(P, a, b)
     Hd = P.H @ (a - b)
     # variables (alpha, lambda); rows: alpha H d - lambda h <= -H b
     A_ub = np.column_stack([Hd, -P.h])
@@ -81,8 +88,7 @@ def segment_dual_lp(P: Polytope, a: ArrayLike, b: ArrayLike) -> SegmentLP:
     LPFailure
         If HiGHS does not report an optimal solution.
     """
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
+    a, b = _segment(P, a, b)
     Nf = P.H.shape[0]
     c = -np.concatenate([P.H @ b, [-1.0]])
     A_ub = -np.concatenate([P.H @ (a - b), [1.0]])[None, :]
@@ -99,8 +105,7 @@ def dual_certificate_holds(P: Polytope, a: ArrayLike, b: ArrayLike, mu: ArrayLik
                            level: float = 1.0, tol: float = 1e-9) -> bool:
     """Whether ``(mu, nu)`` is dual feasible for (25) with value ``>= level`` (up to ``tol``):
     then, by weak duality, ``lambda* >= level`` and (``level > 1``) the segment misses ``P``."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
+    a, b = _segment(P, a, b)
     mu = np.asarray(mu, dtype=float)
     return bool(np.all(mu >= -tol) and nu >= -tol and abs(P.h @ mu - 1.0) <= tol
                 and mu @ P.H @ (a - b) + nu >= -tol and mu @ P.H @ b - nu >= level - tol)
@@ -112,8 +117,7 @@ def min_gauge_on_segment(P: Polytope, a: ArrayLike, b: ArrayLike) -> float:
     The objective is convex and piecewise linear in ``alpha``: its minimum is at ``alpha in
     {0, 1}`` or at a crossing of two pieces; all are evaluated (``O(N_f^2)``, no solver).
     """
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
+    a, b = _segment(P, a, b)
     G = P.H / P.h[:, None]
     c0, c1 = G @ b, G @ (a - b)  # piece j: c0_j + alpha c1_j
     dc = c1[:, None] - c1[None, :]

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite, finite_array, integer, positive
 from ftcbook.fdi import example as ex
 from ftcbook.fdi.design import FDIDesign
 from ftcbook.fdi.separation import reference_outputs
@@ -74,8 +75,8 @@ class SlowModel:
         ``x`` has shape (n,), ``u`` (m,) (held over the N fast steps, (19b)); the result has shape
         (N + 1, n), the last row equal to :meth:`step`.
         """
-        x = np.asarray(x, dtype=float)
-        u = np.asarray(u, dtype=float)
+        x = finite_array(x, "x")
+        u = finite_array(u, "u")
         if x.shape != (self.n,) or u.shape != (self.m,):
             raise ValueError(f"x and u must have shapes ({self.n},) and ({self.m},); got "
                              f"{x.shape} and {u.shape}")
@@ -86,8 +87,8 @@ class SlowModel:
 
     def simulate(self, x0: ArrayLike, U: ArrayLike) -> NDArray[np.float64]:
         """Slow states ``x_0..x_T`` of (18) from ``x_0`` and inputs ``U`` (T, m); (T + 1, n)."""
-        U = np.asarray(U, dtype=float).reshape(-1, self.m)
-        X = [np.asarray(x0, dtype=float)]
+        U = finite_array(U, "U", nonempty=False).reshape(-1, self.m)
+        X = [finite_array(x0, "x0", (self.n,))]
         for u in U:
             X.append(self.step(X[-1], u))
         return np.array(X)
@@ -98,9 +99,9 @@ class SlowModel:
 
         Each slow input is held for ``N`` fast samples; ``x_bar`` obeys (2) exactly.
         """
-        U = np.asarray(U, dtype=float).reshape(-1, self.m)
+        U = finite_array(U, "U", nonempty=False).reshape(-1, self.m)
         ubar = np.repeat(U, self.N, axis=0)
-        xbar = [np.asarray(x0, dtype=float)]
+        xbar = [finite_array(x0, "x0", (self.n,))]
         for u in ubar:
             xbar.append(self.A @ xbar[-1] + self.B @ u)
         return np.array(xbar), ubar
@@ -114,16 +115,14 @@ def slow_model(A: ArrayLike = ex.A, B: ArrayLike = ex.B, N: int = ex.N_SLOW) -> 
     ValueError
         If ``A`` is not square, ``B`` has the wrong number of rows, or ``N < 1``.
     """
-    A = np.atleast_2d(np.asarray(A, dtype=float))
-    B = np.asarray(B, dtype=float)
+    A = np.atleast_2d(finite_array(A, "A"))
+    B = finite_array(B, "B")
     B = B[:, None] if B.ndim == 1 else B
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
         raise ValueError(f"A must be square; got shape {A.shape}")
     if B.ndim != 2 or B.shape[0] != A.shape[0]:
         raise ValueError(f"B must have {A.shape[0]} rows; got shape {B.shape}")
-    if not isinstance(N, (int, np.integer)) or N < 1:
-        raise ValueError(f"N must be an integer >= 1; got {N!r}")
-    N = int(N)
+    N = integer(N, "N", 1)
     powers = [np.linalg.matrix_power(A, s) for s in range(N + 1)]
     return SlowModel(A=A, B=B, N=N, A_slow=powers[N], B_slow=sum(powers[s] @ B for s in range(N)))
 
@@ -140,7 +139,7 @@ def mapped_point_matrices(design: FDIDesign, N: int) -> tuple[tuple[NDArray, ...
         If ``N < tau`` (module docstring: (21b) needs the window ``[k - tau, k - 1]`` to lie in
         one hold interval, i.e. ``tau <= N``).
     """
-    if N < design.tau:
+    if integer(N, "N", 1) < design.tau:
         raise HeldWindowError(f"N = {N} < tau = {design.tau}: the residual window spans several "
                               "held inputs and (21b) does not hold; use N >= tau")
     m = design.B.shape[1]
@@ -173,6 +172,7 @@ def held_window_error(design: FDIDesign, model: SlowModel, x0: ArrayLike,
     ``y_bar`` is :func:`ftcbook.fdi.separation.reference_outputs` of the fast-sampled
     reference (19); zero up to rounding when ``N >= tau``.
     """
+    finite_array(U, "U")
     X = model.simulate(x0, U)[:-1]
     U = np.asarray(U, dtype=float).reshape(-1, model.m)
     xbar, ubar = model.fast_reference(x0, U)
@@ -192,8 +192,10 @@ def circle_slow_reference(model: SlowModel, radius: float = ex.REFERENCE_RADIUS,
     ValueError
         If ``B_slow`` is not square and invertible, or on non-positive sizes.
     """
-    if radius <= 0 or steps_per_turn <= 0 or T < 1:
-        raise ValueError("radius, steps_per_turn and T must be positive")
+    positive(radius, "radius")
+    positive(steps_per_turn, "steps_per_turn")
+    integer(T, "T", 1)
+    finite(phase, "phase")
     Bs = model.B_slow
     if Bs.shape[0] != Bs.shape[1] or abs(np.linalg.det(Bs)) < 1e-12:
         raise ValueError("the circle feed-forward needs a square invertible B_slow")

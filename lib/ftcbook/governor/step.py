@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array, nonnegative, positive
 from ftcbook.fdi import example as ex
 from ftcbook.governor.obstacles import Polytope, require_origin_inside
 from ftcbook.governor.segment_lp import min_gauge_on_segment
@@ -46,6 +47,10 @@ def tracking_cost(model: SlowModel, x0: ArrayLike, U: ArrayLike, r_x: ArrayLike,
                   Q: float, R: float) -> float:
     """Cost (22a): ``sum_l Q |x_l - r_l|^2 + R |u_{l-1} - u^r_{l-1}|^2``, ``l = 1..Np``."""
     X = model.simulate(x0, U)[1:]
+    finite_array(r_x, "r_x", X.shape)
+    finite_array(r_u, "r_u", np.shape(U))
+    positive(Q, "Q")
+    nonnegative(R, "R")
     return float(Q * np.sum((X - r_x) ** 2) + R * np.sum((np.asarray(U) - r_u) ** 2))
 
 
@@ -113,13 +118,15 @@ class StepProblem:
             raise ValueError(f"xi_prev must be ({S}, {d}); got {self.xi_prev.shape}")
         if self.u_prev is not None and self.u_prev.shape != (m,):
             raise ValueError(f"u_prev must be ({m},); got {self.u_prev.shape}")
-        data = [self.x0, self.r_x, self.r_u] + ([self.xi_prev] if self.xi_prev is not None else [])
-        if not all(np.all(np.isfinite(a)) for a in data):
-            raise ValueError("x0, r_x, r_u and xi_prev must be finite")
-        if self.u_bound <= 0 or self.x_bound <= 0 or self.Q <= 0 or self.R < 0 or self.margin < 0:
-            raise ValueError("need u_bound, x_bound, Q > 0 and R, margin >= 0")
-        if self.du_bound is not None and self.du_bound <= 0:
-            raise ValueError(f"du_bound must be positive; got {self.du_bound}")
+        for name in ("x0", "r_x", "r_u", "xi_prev", "u_prev"):
+            if getattr(self, name) is not None:
+                finite_array(getattr(self, name), name)
+        for name in ("u_bound", "x_bound", "Q"):
+            positive(getattr(self, name), name)
+        nonnegative(self.R, "R")
+        nonnegative(self.margin, "margin")
+        if self.du_bound is not None:
+            positive(self.du_bound, "du_bound")
 
     @property
     def Np(self) -> int:

@@ -69,10 +69,10 @@ class CMAC:
         if np.any(high_a <= low_a):
             raise ValueError(f"each high must exceed its low; got low={low_a}, high={high_a}")
         dim = low_a.size
-        if int(n_tilings) != n_tilings or n_tilings < 1:
+        if isinstance(n_tilings, bool) or int(n_tilings) != n_tilings or n_tilings < 1:
             raise ValueError(f"n_tilings must be a positive integer; got {n_tilings!r}")
         lev = np.broadcast_to(np.asarray(levels), (dim,))
-        if np.any(lev < 1) or np.any(lev != np.floor(lev)):
+        if lev.dtype == bool or np.any(lev < 1) or np.any(lev != np.floor(lev)):
             raise ValueError(f"levels must be positive integers, one per dimension; got {levels!r}")
         disp = (np.ones(dim, dtype=np.int64) if displacement is None
                 else np.broadcast_to(np.asarray(displacement), (dim,)))

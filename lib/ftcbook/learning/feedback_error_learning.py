@@ -331,7 +331,8 @@ class FBEController:
 
         Divergence is reported through ``status`` (the run stops there), never as an overflow.
         """
-        if int(n_iterations) != n_iterations or n_iterations < 1:
+        if isinstance(n_iterations, bool) or int(n_iterations) != n_iterations \
+                or n_iterations < 1:
             raise ValueError(f"n_iterations must be a positive integer; got {n_iterations!r}")
         rms, pxa, pxq, snaps = [], [], [], {}
         for i in range(1, int(n_iterations) + 1):

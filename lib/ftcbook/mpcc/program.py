@@ -13,12 +13,18 @@ and the pairs as symbolic expressions, and evaluates the checks every answer mus
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydrake.solvers import MathematicalProgram
 from pydrake.symbolic import Evaluate, Expression, Variable
 
 __all__ = ["MPCC"]
+
+
+_NON_FINITE = re.compile(r"(?<![\w.])(nan|inf)(?![\w.])", re.IGNORECASE)
+"""A NaN or infinite constant in the printed form of a Drake expression."""
 
 
 class MPCC:
@@ -94,6 +100,8 @@ class MPCC:
                     f"{label}[{k}] must be a pydrake symbolic Expression or Variable; got "
                     f"{type(e).__name__}"
                 )
+            if _NON_FINITE.search(str(e)):
+                raise ValueError(f"{label}[{k}] = {e} holds NaN or infinity")
             variables = list(e.GetVariables())
             if not variables:
                 raise ValueError(f"{label}[{k}] = {e} is constant; a pair needs decision variables")

@@ -24,6 +24,7 @@ from pydrake.solvers import (
     SolverOptions,
 )
 
+from ftcbook.book.checks import no_system_exit
 from ftcbook.mpcc.program import MPCC
 from ftcbook.mpcc.result import MPCCResult, MPCCSolveError
 
@@ -140,7 +141,8 @@ class Stages:
         Returns the values of ``problem.prog``'s decision variables (the first of ``prog``), or
         None if the solver did not report success, and the status.
         """
-        result = self.solver.Solve(prog, guess, self.options)
+        with no_system_exit("the MPCC stage solver"):
+            result = self.solver.Solve(prog, guess, self.options)
         text = status(result)
         self.statuses.append(label + text)
         if not result.is_success():

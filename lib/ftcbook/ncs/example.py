@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import logm
 from scipy.signal import place_poles
 
+from ftcbook.book.checks import finite_array, finite_matrix, integer, positive
 from ftcbook.ncs.observer import SampledPlant, sample_plant
 
 PHI_PRINTED = np.array([[4.1945, 3.1945], [3.1945, 4.1945]])
@@ -29,7 +30,9 @@ Q_PAPER = np.array([[1.0, -1.0]])
 def continuous_matrix(Phi: ArrayLike, T: float = 1.0, decimals: int = 3) -> NDArray[np.float64]:
     """``A = log(Phi) / T`` (real part), rounded to ``decimals``: the plant behind a printed
     ``Phi = e^{AT}`` of eq. (3)."""
-    Phi = np.asarray(Phi, dtype=float)
+    Phi = finite_array(Phi, "Phi")
+    positive(T, "T")
+    integer(decimals, "decimals", 0)
     if Phi.ndim != 2 or Phi.shape[0] != Phi.shape[1]:
         raise ValueError(f"Phi must be a square matrix; got shape {Phi.shape}")
     if not T > 0:
@@ -46,7 +49,9 @@ def hold_integrals(A: ArrayLike, T: float = 1.0, n_points: int = 20001
     taken entry by entry (trapezoidal rule on ``n_points``) — the slip that reproduces the
     printed ``1.7183 = e - 1``.
     """
-    A = np.asarray(A, dtype=float)
+    A = finite_matrix(A, None, "A")
+    positive(T, "T")
+    integer(n_points, "n_points", 2)
     n = A.shape[0]
     zoh = sample_plant(A, np.eye(n), np.zeros((n, 1)), np.zeros((n, 1)), np.eye(n),
                        np.zeros((n, 1)), T).Gamma
@@ -71,4 +76,7 @@ def stabilising_feedback(plant: SampledPlant, poles: ArrayLike = (0.5, 0.6)
                          ) -> NDArray[np.float64]:
     """State feedback ``K_c`` placing ``eig(Phi - Gamma K_c)`` at ``poles`` (the example's plant
     is open-loop unstable, so every simulation closes the loop ``u = -K_c xhat``)."""
+    p = finite_array(poles, "poles", (plant.n,))
+    if max(p.tolist().count(v) for v in p.tolist()) > np.linalg.matrix_rank(plant.Gamma):
+        raise ValueError(f"poles repeat more often than rank(Gamma) allows; got {p.tolist()}")
     return place_poles(plant.Phi, plant.Gamma, list(poles)).gain_matrix

@@ -14,6 +14,7 @@ from collections.abc import Iterable
 import control as ct
 import numpy as np
 
+from ftcbook.book.checks import integer
 from ftcbook.ncs import model_matching as mm
 from ftcbook.ncs.observer import frequency_gain
 
@@ -23,6 +24,7 @@ def fir_matching_rows(G: ct.StateSpace, orders: Iterable[int] = (0, 1, 2, 4),
     """Per FIR order ``N``: the optimum ``gamma`` of (14) with ``Lambda = I`` from the SDP, the
     largest singular value of the achieved error on ``n_freq`` frequencies, and the largest tap
     of the optimal filter."""
+    integer(n_freq, "n_freq", 1)
     rows = []
     for N in orders:
         res = mm.fir_model_matching(G, np.eye(G.ninputs), N)
@@ -34,6 +36,10 @@ def fir_matching_rows(G: ct.StateSpace, orders: Iterable[int] = (0, 1, 2, 4),
 
 def matching_error_gain(G: ct.StateSpace, P: ct.StateSpace, n_freq: int = 4000) -> float:
     """``J = max_w sigma_max(I - P G)`` of (14) with ``Lambda = I``, by a frequency sweep."""
+    integer(n_freq, "n_freq", 1)
+    for sys, name in ((G, "G"), (P, "P")):
+        if not isinstance(sys, ct.StateSpace):
+            raise TypeError(f"{name} must be a control.StateSpace; got {type(sys).__name__}")
     m = G.ninputs
     identity = ct.ss(np.zeros((0, 0)), np.zeros((0, m)), np.zeros((m, 0)), np.eye(m), dt=G.dt)
     return float(frequency_gain(identity - ct.series(G, P), n_freq)[1].max())

@@ -24,9 +24,17 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array, integer, nonnegative, positive
+
 
 class ModelMatchingError(RuntimeError):
     """The SDP of the model-matching / norm problem did not solve to optimality."""
+
+
+def _statespace(G: object, name: str) -> None:
+    """``TypeError`` unless ``G`` is a ``control.StateSpace``."""
+    if not isinstance(G, ct.StateSpace):
+        raise TypeError(f"{name} must be a control.StateSpace; got {type(G).__name__}")
 
 
 def minimal(G: ct.StateSpace, tol: float = 1e-9) -> ct.StateSpace:
@@ -34,6 +42,8 @@ def minimal(G: ct.StateSpace, tol: float = 1e-9) -> ct.StateSpace:
 
     Hand-written because python-control's ``minreal`` needs slycot, which is not installed.
     """
+    _statespace(G, "G")
+    nonnegative(tol, "tol")
     A, B, C, D = (np.asarray(M, dtype=float) for M in (G.A, G.B, G.C, G.D))
     n = A.shape[0]
     if n == 0:
@@ -131,7 +141,9 @@ class MatchingResult:
 
 def fir_filter(taps: ArrayLike, dt: float) -> ct.StateSpace:
     """State space of ``P(z) = sum_{j=0}^N P_j z^{-j}`` for taps of shape ``(N+1, m, p)``."""
-    taps = np.asarray(taps, dtype=float)
+    taps = finite_array(taps, "taps")
+    if dt is not True:
+        positive(dt, "dt")
     if taps.ndim != 3:
         raise ValueError(f"taps must have shape (N+1, m, p); got {taps.shape}")
     N, m, p = taps.shape[0] - 1, taps.shape[1], taps.shape[2]
@@ -165,7 +177,7 @@ def fir_model_matching(G: ct.StateSpace, Lambda: ArrayLike | ct.StateSpace, orde
     G = _stable_minimal(G, "G_rf")
     p, m = G.noutputs, G.ninputs
     if not isinstance(Lambda, ct.StateSpace):
-        Lam = np.atleast_2d(np.asarray(Lambda, dtype=float))
+        Lam = np.atleast_2d(finite_array(Lambda, "Lambda"))
         Lambda = ct.ss(np.zeros((0, 0)), np.zeros((0, m)), np.zeros((Lam.shape[0], 0)), Lam,
                        dt=G.dt)
     Lambda = _stable_minimal(Lambda, "Lambda")
@@ -210,6 +222,8 @@ def fir_model_matching(G: ct.StateSpace, Lambda: ArrayLike | ct.StateSpace, orde
 def column_delays(G: ct.StateSpace, max_steps: int = 50) -> tuple[list[int], NDArray[np.float64]]:
     """Per fault column ``j``: the first ``r_j`` with a non-zero Markov parameter column, and the
     matrix ``M`` of these leading columns (``G(z) diag(z^{r_j}) -> M`` as ``z -> infinity``)."""
+    _statespace(G, "G")
+    integer(max_steps, "max_steps", 1)
     A, B, C, D = (np.asarray(M, dtype=float) for M in (G.A, G.B, G.C, G.D))
     delays, cols = [], []
     for j in range(B.shape[1]):

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.signal import cont2discrete
 
+from ftcbook.book.checks import finite_array, integer, positive
 from ftcbook.ncs.eigenstructure import check_system
 
 
@@ -139,7 +140,7 @@ def error_system(plant: SampledPlant, F: ArrayLike, Q: ArrayLike, tau: int,
     Phi, C, D = plant.Phi, plant.C, plant.D
     L = observer_matrix(Phi, C, F, tau)
     F = np.asarray(F, dtype=float)
-    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    Q = np.atleast_2d(finite_array(Q, "Q"))
     if Q.shape[1] != C.shape[0]:
         raise ValueError(f"Q must have {C.shape[0]} columns; got {Q.shape}")
     n, q, nf = plant.n, plant.Gamma_d.shape[1], plant.Gamma_f.shape[1]
@@ -210,7 +211,12 @@ def eq11_response(plant: SampledPlant, F: ArrayLike, Q: ArrayLike, tau: int,
     H = np.atleast_2d(Q) @ plant.C
     W = _delay_weights(plant.Phi, tau)
     out = []
-    for zk in np.atleast_1d(np.asarray(z, dtype=complex)):
+    if isinstance(z, (str, bytes)):
+        raise TypeError(f"z must be numbers; got {z!r}")
+    zs = np.atleast_1d(np.asarray(z, dtype=complex))
+    if zs.ndim != 1 or zs.size == 0 or not np.all(np.isfinite(zs)):
+        raise ValueError(f"z must be a non-empty finite vector of points; got {z!r:.80}")
+    for zk in zs:
         E = plant.Gamma_d + sum((F @ plant.C @ W[i - 1] @ plant.Gamma_d * zk ** (-i)
                                  for i in range(1, tau + 1)), np.zeros_like(plant.Gamma_d))
         out.append(H @ np.linalg.solve(zk * np.eye(plant.n) - L, E))
@@ -220,15 +226,30 @@ def eq11_response(plant: SampledPlant, F: ArrayLike, Q: ArrayLike, tau: int,
 def frequency_gain(sys: ct.StateSpace, n_freq: int = 2000) -> tuple[NDArray[np.float64],
                                                                     NDArray[np.float64]]:
     """Largest singular value of ``sys(e^{j w T})`` on ``n_freq`` frequencies in ``[0, pi/T]``."""
-    w = np.linspace(0.0, np.pi / sys.dt, n_freq)
+    _discrete(sys, "sys")
+    w = np.linspace(0.0, np.pi / sys.dt, integer(n_freq, "n_freq", 1))
     resp = sys(np.exp(1j * w * sys.dt))
     resp = np.asarray(resp).reshape(sys.noutputs, sys.ninputs, -1)
     sig = np.array([np.linalg.norm(resp[:, :, k], 2) for k in range(resp.shape[2])])
     return w, sig
 
 
+def _discrete(sys: object, name: str) -> None:
+    """``TypeError`` unless ``sys`` is a ``control.StateSpace``; ``ValueError`` unless it is
+    discrete-time with a finite positive period and finite matrices."""
+    if not isinstance(sys, ct.StateSpace):
+        raise TypeError(f"{name} must be a control.StateSpace; got {type(sys).__name__}")
+    if not sys.isdtime(strict=True) or sys.dt is True:
+        raise ValueError(f"{name} must be discrete-time with a numeric period; got dt={sys.dt!r}")
+    positive(sys.dt, f"{name}.dt")
+    for part in ("A", "B", "C", "D"):
+        finite_array(getattr(sys, part), f"{name}.{part}", nonempty=False)
+
+
 def markov_parameters(sys: ct.StateSpace, count: int) -> NDArray[np.float64]:
     """``[D, C B, C A B, ...]`` (``count`` terms): the impulse response of a discrete system."""
+    _discrete(sys, "sys")
+    count = integer(count, "count", 1)
     A, B, C, D = (np.asarray(m) for m in (sys.A, sys.B, sys.C, sys.D))
     out, M = [D], B
     for _ in range(count - 1):
@@ -259,6 +280,8 @@ class Simulation:
 
 def _check_tau(tau: int | ArrayLike, steps: int, tau_max: int | None) -> NDArray[np.int64]:
     t = np.asarray(tau)
+    if t.dtype.kind not in "iuf":
+        raise TypeError(f"tau must be an integer or a sequence of integers; got {tau!r:.80}")
     if t.ndim == 0:
         t = np.full(steps, t)
     if t.shape != (steps,):
@@ -308,7 +331,7 @@ def simulate(plant: SampledPlant, F: ArrayLike | Mapping[int, ArrayLike], Q: Arr
         taus = _check_tau(tau, K, None)
         gains = {int(t): F for t in set(taus.tolist())}
     gains = {k: _mat(v, f"F_{k}", n) for k, v in gains.items()}
-    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    Q = np.atleast_2d(finite_array(Q, "Q"))
     v = np.zeros((K, m)) if noise is None else _mat(noise, "noise", K)
     x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(n)
     xh = np.zeros(n) if xhat0 is None else np.asarray(xhat0, dtype=float).reshape(n)
@@ -365,7 +388,7 @@ def propagate_error(plant: SampledPlant, F: ArrayLike | Mapping[int, ArrayLike],
         gains = {int(t): np.asarray(F, dtype=float) for t in set(taus.tolist())}
     v = np.zeros((K, plant.C.shape[0])) if noise is None else _mat(noise, "noise", K)
     e = np.zeros((K, plant.n))
-    e[0] = np.asarray(e0, dtype=float).reshape(plant.n)
+    e[0] = finite_array(e0, "e0").reshape(plant.n)
     C, Phi = plant.C, plant.Phi
     for k in range(K - 1):
         t = int(taus[k])

@@ -23,6 +23,7 @@ from fractions import Fraction
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite as _finite
 from ftcbook.book.checks import positive as _positive
 from ftcbook.control.signed_power import odd_ratio, signed_power
 
@@ -174,7 +175,7 @@ def convergence_time_printed(e0: float, beta: float, gamma: float) -> float:
     _positive(gamma, "gamma")
     if gamma == 1:
         raise ValueError("eq. (5.14) is undefined for γ = 1")
-    return -abs(float(e0)) ** (1 - gamma) / (beta * (1 - gamma))
+    return -abs(_finite(e0, "e0")) ** (1 - gamma) / (beta * (1 - gamma))
 
 
 def time_to_reach(e0: float, beta: float, gamma: float, tol: float = 0.0) -> float:
@@ -185,7 +186,7 @@ def time_to_reach(e0: float, beta: float, gamma: float, tol: float = 0.0) -> flo
     """
     _positive(beta, "beta")
     _positive(gamma, "gamma")
-    e0, tol = abs(float(e0)), float(tol)
+    e0, tol = abs(_finite(e0, "e0")), _finite(tol, "tol")
     if not 0 <= tol < e0:
         raise ValueError(f"need 0 <= tol < |e0|; got tol={tol}, |e0|={e0}")
     if gamma == 1:

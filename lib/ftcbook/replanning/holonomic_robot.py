@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite, finite_array, integer, nonnegative
 from ftcbook.replanning.discrete_tsm import DiscreteTSM
 
 MOTOR_RATED_RPM = 3600.0
@@ -54,11 +55,10 @@ class HolonomicRobot:
 
     def __post_init__(self) -> None:
         for name in ("h", "velocity_time_constant"):
-            v = getattr(self, name)
-            if not np.isfinite(v) or v <= 0:
+            v = finite(getattr(self, name), name)
+            if v <= 0:
                 raise ValueError(f"{name} must be positive and finite; got {v!r}")
-        if int(self.n_samples) != self.n_samples or self.n_samples < 2:
-            raise ValueError(f"n_samples must be an integer >= 2; got {self.n_samples!r}")
+        integer(self.n_samples, "n_samples", 2)
 
     def f(self, x2: ArrayLike) -> NDArray[np.float64]:
         """Drift of eq. (5.1): the velocity loop's pull towards zero, -x2/T_v."""
@@ -97,8 +97,12 @@ def input_uncertainty(n: int, size: float = 1.0, seed: int = 0,
     Per axis a bias plus a sinusoid of period 1.5–3 s, biases of 1–2 mm per sample in position
     and 1.5–3 mm/s per sample in velocity at ``size = 1``, signs and phases drawn from ``seed``.
     """
-    if not np.isfinite(size) or size < 0:
-        raise ValueError(f"size must be finite and >= 0; got {size!r}")
+    nonnegative(size, "size")
+    integer(n, "n", 0)
+    integer(axes, "axes", 1)
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
+        raise TypeError(f"seed must be an integer; got {seed!r}")
+    integer(seed, "seed", 0)
     rng = np.random.default_rng(seed)
     k = np.arange(n)[:, None]
     out = []
@@ -120,8 +124,8 @@ def simulate(robot: HolonomicRobot, tsm: DiscreteTSM, r_star: ArrayLike, r: Arra
     """
     if robot.h != tsm.h:
         raise ValueError(f"robot samples at h = {robot.h}, the controller assumes {tsm.h}")
-    r_star = np.asarray(r_star, dtype=float)
-    r = np.asarray(r, dtype=float)
+    r_star = finite_array(r_star, "r_star")
+    r = finite_array(r, "r")
     n = r.shape[0] - 1
     if r_star.shape[0] != n + 2 or r_star.shape[1:] != r.shape[1:]:
         raise ValueError(f"r_star must have shape {(n + 2, *r.shape[1:])}; got {r_star.shape}")
@@ -132,8 +136,10 @@ def simulate(robot: HolonomicRobot, tsm: DiscreteTSM, r_star: ArrayLike, r: Arra
         if not np.all(np.isfinite(v)):
             raise ValueError(f"{name} must be finite")
     shape = (n, *r.shape[1:])
-    d1 = np.broadcast_to(np.asarray(d1, dtype=float), shape)
-    d2 = np.broadcast_to(np.asarray(d2, dtype=float), shape)
+    if n < 1:
+        raise ValueError(f"r must hold at least 2 samples; got shape {r.shape}")
+    d1 = np.broadcast_to(finite_array(d1, "d1"), shape)
+    d2 = np.broadcast_to(finite_array(d2, "d2"), shape)
     h = robot.h
     x1 = np.empty((n + 1, *r.shape[1:]))
     x2 = np.empty_like(x1)

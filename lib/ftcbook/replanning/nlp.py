@@ -14,6 +14,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import integer, positive
 from ftcbook.replanning.discrete_tsm import DiscreteTSM
 from ftcbook.replanning.problem import ReplanningProblem
 from ftcbook.replanning.sweeps import SweepResult
@@ -41,6 +42,8 @@ def nlp_optimum(problem: ReplanningProblem, *, dr0: ArrayLike | None = None,
     """
     import casadi as ca
 
+    integer(max_iter, "max_iter", 1)
+    positive(tol, "tol")
     t0 = time.perf_counter()
     ns, m = problem.n_slow, problem.axes
     dr = ca.SX.sym("dr", ns, m)

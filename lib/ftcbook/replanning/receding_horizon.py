@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ftcbook.book.checks import integer, positive
 from ftcbook.replanning.nlp import compiled_oracle
 from ftcbook.replanning.problem import ReplanningProblem, Rollout
 from ftcbook.replanning.sweeps import SweepDidNotConverge, sweep_quasi_newton
@@ -49,6 +50,8 @@ def receding_horizon(problem: ReplanningProblem, *, window: int = 5, gtol: float
     """
     if isinstance(window, bool) or int(window) != window or window < 1:
         raise ValueError(f"window must be a positive integer; got {window!r}")
+    positive(gtol, "gtol")
+    integer(max_iter, "max_iter", 1)
     tsm, h, n, per, m = problem.tsm, problem.tsm.h, problem.n, problem.period, problem.axes
     e1 = np.empty((n + 1, m))
     e2 = np.empty_like(e1)

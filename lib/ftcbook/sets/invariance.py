@@ -47,6 +47,7 @@ from math import comb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array
 from ftcbook.sets.zonotope import MAX_FACET_SUBSETS, Zonotope
 
 MAX_S = 100_000
@@ -88,7 +89,10 @@ class MRPIOuter:
 
 def spectral_radius(A: ArrayLike) -> float:
     """Largest modulus of the eigenvalues of ``A``."""
-    return float(np.max(np.abs(np.linalg.eigvals(np.asarray(A, dtype=float)))))
+    A = finite_array(A, "A")
+    if A.ndim != 2 or A.shape[0] != A.shape[1]:
+        raise ValueError(f"A must be a square matrix; got shape {A.shape}")
+    return float(np.max(np.abs(np.linalg.eigvals(A))))
 
 
 def _system(A: ArrayLike, W: Zonotope, B: ArrayLike | None) -> tuple[NDArray, Zonotope]:
@@ -276,7 +280,7 @@ def verify_rpi(A: ArrayLike, W: Zonotope, Omega: Zonotope, B: ArrayLike | None =
         If ``Omega`` is not full-dimensional, the enumeration exceeds ``max_subsets``, or the
         shapes disagree. (Stability of ``A`` is not required to evaluate the margin.)
     """
-    A = np.asarray(A, dtype=float)
+    A = finite_array(A, "A")
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
         raise ValueError(f"A must be a square matrix; got shape {A.shape}")
     if not isinstance(Omega, Zonotope) or Omega.dim != A.shape[0]:

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 
-from ftcbook.book.checks import as_batch
+from ftcbook.book.checks import as_batch, integer, positive
 
 if TYPE_CHECKING:  # pragma: no cover
     from pydrake.geometry.optimization import HPolyhedron
@@ -163,6 +163,8 @@ class Zonotope:
 
     def rank(self, tol: float | None = None) -> int:
         """Dimension of the affine hull (rank of ``G``)."""
+        if tol is not None:
+            positive(tol, "tol")
         if self.n_generators == 0:
             return 0
         return int(np.linalg.matrix_rank(self._G, tol=tol))
@@ -241,7 +243,7 @@ class Zonotope:
 
     def power(self, k: int) -> Zonotope:
         """The ``k``-fold Cartesian product ``Z^{[k]} = Z x ... x Z`` (notation of Sec. 2.2)."""
-        if int(k) != k or k < 1:
+        if isinstance(k, bool) or int(k) != k or k < 1:
             raise ValueError(f"power needs an integer k >= 1; got {k}")
         k = int(k)
         return Zonotope(np.tile(self._c, k), np.kron(np.eye(k), self._G))
@@ -271,7 +273,7 @@ class Zonotope:
     def sample(self, k: int, rng: np.random.Generator | int | None = None) -> NDArray[np.float64]:
         """``k`` points ``c + G xi`` with ``xi`` uniform in the cube (inside, not uniform in Z)."""
         rng = np.random.default_rng(rng)
-        xi = rng.uniform(-1.0, 1.0, size=(int(k), self.n_generators))
+        xi = rng.uniform(-1.0, 1.0, size=(integer(k, "k", 0), self.n_generators))
         return self._c + xi @ self._G.T
 
     def reduce_parallel(self, tol: float = PARALLEL_TOL) -> Zonotope:
@@ -284,8 +286,8 @@ class Zonotope:
         to ``~tol`` (e.g. ``A^i g`` for large ``i``, all aligned with the dominant eigenvector)
         are merged too, which moves the boundary by at most ``~tol`` times their length.
         """
-        if tol <= 0:
-            raise ValueError(f"tol must be > 0; got {tol}")
+        if not (np.isfinite(tol) and tol > 0):
+            raise ValueError(f"tol must be > 0 and finite; got {tol}")
         G = self._G
         if G.shape[1] == 0:
             return self
@@ -373,6 +375,7 @@ class Zonotope:
         repeat across chunks, and parallel generators are *not* merged here (call
         :meth:`reduce_parallel` first). Raises ``ValueError`` as :meth:`halfspaces` does.
         """
+        integer(max_subsets, "max_subsets", 1)
         n, m = self.dim, self.n_generators
         rank = self.rank()
         if rank < n:
@@ -414,8 +417,8 @@ class Zonotope:
         bool or ndarray of bool, shape (B,)
         """
         P2, single = as_batch(points, self.dim, "points")
-        if tol < 0:
-            raise ValueError(f"tol must be >= 0; got {tol}")
+        if not (np.isfinite(tol) and tol >= 0):
+            raise ValueError(f"tol must be >= 0 and finite; got {tol}")
         if method not in ("auto", "halfspaces", "lp"):
             raise ValueError(f"method must be 'auto', 'halfspaces' or 'lp'; got {method!r}")
         if method == "auto":

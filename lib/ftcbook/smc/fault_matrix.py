@@ -24,7 +24,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from ftcbook.book.checks import choice, finite, finite_array, positive
 from ftcbook.smc.fixed_time_smc import FixedTimeTSM
+
+IVP_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
+"""Integrators of ``scipy.integrate.solve_ivp`` that :func:`simulate_example` accepts."""
 
 DEFAULT_FLOOR = 0.05
 """Smallest ``|theta_hat_i|`` the fault-tolerant law divides by; below it, ``±floor`` is used."""
@@ -231,6 +235,13 @@ class ThesisExample:
     theta: tuple[float, float] = (1.0, 1.2)
     reference: tuple[float, float] = (1.0, 2.0)
 
+    def __post_init__(self) -> None:
+        for name in ("x0", "x_hat0", "zeta0", "theta", "reference"):
+            finite_array(getattr(self, name), name, (2,))
+        finite(self.theta_hat0, "theta_hat0")
+        if not 0 < positive(self.t_switch, "t_switch") < positive(self.t_final, "t_final"):
+            raise ValueError(f"need 0 < t_switch < t_final; got {self.t_switch}, {self.t_final}")
+
     def disturbance_observer(self) -> DisturbanceObserver:
         return DisturbanceObserver(self.Ao, self.D, self.K)
 
@@ -424,6 +435,13 @@ def simulate_example(ex: ThesisExample | None = None, variants: list[Variant] | 
     integrated together, one row each; returns runs keyed by variant name.
     """
     ex = ThesisExample() if ex is None else ex
+    if sample_time is None:
+        choice(method, IVP_METHODS, "method")
+        positive(rtol, "rtol")
+        positive(atol, "atol")
+    else:
+        positive(sample_time, "sample_time")
+    positive(floor, "floor")
     variants = [Variant()] if variants is None else list(variants)
     names = [v.name for v in variants]
     if len(set(names)) != len(names):

@@ -21,6 +21,8 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array, positive
+
 
 class InfeasibleProgramError(RuntimeError):
     """A semidefinite program had no (certified) solution; ``status`` is the solver's."""
@@ -31,22 +33,30 @@ class InfeasibleProgramError(RuntimeError):
 
 
 def _data(A: ArrayLike, E: ArrayLike, C: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
-    A = np.asarray(A, dtype=float)
+    A = finite_array(A, "A")
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
         raise ValueError(f"A must be square; got shape {A.shape}")
     n = A.shape[0]
-    E = np.asarray(E, dtype=float)
-    if E.size == 0 or E.size % n:
+    E = finite_array(E, "E")
+    if E.size % n:
         raise ValueError(f"E must have {n} rows (C must have shape (m, {n})); got E {E.shape}")
     E = E.reshape(n, -1)
     m = E.shape[1]
-    C = np.asarray(C, dtype=float)
+    C = finite_array(C, "C")
     if C.shape != (m, n):
         raise ValueError(f"C must have shape ({m}, {n}) to match E; got {C.shape}")
     for name, v in (("A", A), ("E", E), ("C", C)):
         if not np.all(np.isfinite(v)):
             raise ValueError(f"{name} must be finite")
     return A, E, C
+
+
+def _design_options(L: ArrayLike | None, eps: float, bound: float) -> None:
+    """Check a given gain ``L`` (finite) and the program's ``eps``, ``bound`` (positive)."""
+    if L is not None:
+        finite_array(L, "L")
+    positive(eps, "eps")
+    positive(bound, "bound")
 
 
 def observer_matrix(P: ArrayLike, L: ArrayLike, A: ArrayLike, E: ArrayLike, C: ArrayLike,
@@ -77,8 +87,11 @@ def verify(P: ArrayLike, E: ArrayLike, C: ArrayLike, *, L: ArrayLike | None = No
            A: ArrayLike | None = None, c: float = 0.0) -> dict[str, float]:
     """Numpy eigenvalue check of a certificate: ``min eig P``, ``|P E - C^T|`` and, with ``L``
     and ``A``, ``min eig sym(M)`` of eq. (4.22)."""
-    P = np.asarray(P, dtype=float)
+    P = finite_array(P, "P")
     n = P.shape[0]
+    if P.shape != (n, n):
+        raise ValueError(f"P must be square; got shape {P.shape}")
+    _data(P, E, C)
     E = np.asarray(E, dtype=float).reshape(n, -1)
     C = np.asarray(C, dtype=float)
     out = {"min_eig_P": float(np.linalg.eigvalsh(0.5 * (P + P.T)).min()),
@@ -107,7 +120,9 @@ def assumption1(E: ArrayLike, C: ArrayLike, *, p_max: float = 1e3,
     ``P <= p_max I`` keeps the program bounded. Raises :class:`InfeasibleProgramError` if no
     ``P > 0`` exists (status reported), e.g. a position-only output ``C = [1, 0]``.
     """
-    C = np.asarray(C, dtype=float)
+    C = finite_array(C, "C", (None, None))
+    positive(p_max, "p_max")
+    positive(tol, "tol")
     n = C.shape[1]
     A0 = np.zeros((n, n))
     _, E, C = _data(A0, E, C)
@@ -152,6 +167,8 @@ def observer_design(A: ArrayLike, E: ArrayLike, C: ArrayLike, c: float, *,
     ``require_positive=False`` the best (possibly negative) margin is returned instead.
     """
     A, E, C = _data(A, E, C)
+    _design_options(L, eps, bound)
+    positive(tol, "tol")
     if not np.isfinite(c) or c < 0:
         raise ValueError(f"c = (delta_f^2 + delta_u^2 delta_g^2)/2 must be >= 0; got {c!r}")
     Lg = None if L is None else np.asarray(L, dtype=float).reshape(E.shape)
@@ -177,6 +194,8 @@ def max_certified_c(A: ArrayLike, E: ArrayLike, C: ArrayLike, *, L: ArrayLike | 
     """The largest ``c = (delta_f^2 + delta_u^2 delta_g^2)/2`` for which (4.22) can be certified
     (with margin ``margin``); returns the certificate at that ``c``."""
     A, E, C = _data(A, E, C)
+    _design_options(L, eps, bound)
+    positive(margin, "margin")
     Lg = None if L is None else np.asarray(L, dtype=float).reshape(E.shape)
     c = cp.Variable()
     P, Y, cons = _observer_lmi(A, E, C, c, margin, Lg, eps, bound)

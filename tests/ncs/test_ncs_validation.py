@@ -1,0 +1,98 @@
+"""Bad input to the networked-control chapter's entry points is refused clearly (issue 15).
+
+Each probe replaces one argument of a good call by a bad value
+(:func:`ftcbook.book.probes.bad_calls`) and must raise ``ValueError``/``TypeError`` from the
+library or a named ``ftcbook`` error.
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+import pytest
+
+from ftcbook.book.probes import bad_calls, probe
+from ftcbook.ncs import eigenstructure as es
+from ftcbook.ncs import example as nex
+from ftcbook.ncs import isolation
+from ftcbook.ncs import model_matching as mm
+from ftcbook.ncs import observer as no
+
+PLANT = no.sample_plant(np.ones((2, 2)), [[1.0], [0.0]], [[1.0], [1.0]],
+                        [[0.0, 1.0], [0.0, 0.0]], np.eye(2), [[0.0, 0.0], [1.0, 0.0]], 1.0)
+F = 0.3 * np.eye(2)
+Q = np.array([[1.0, -1.0]])
+G = ct.ss([[0.5]], [[1.0, 0.5]], [[1.0]], [[0.2, -0.3]], dt=1.0)
+G2 = ct.ss([[0.5, 0.0], [0.0, 0.2]], np.eye(2), [[0.6, 0.0], [0.1, 0.5]], np.eye(2), dt=1.0)
+K = 8
+SAMPLE = {"A": np.ones((2, 2)), "B": [[1.0], [0.0]], "B_d": [[1.0], [1.0]],
+          "B_f": [[0.0, 1.0], [0.0, 0.0]], "C": np.eye(2), "D": [[0.0, 0.0], [1.0, 0.0]],
+          "T": 1.0}
+
+CASES = [
+    (no.sample_plant, SAMPLE, {"A": "array", "B": "values", "B_d": "values", "B_f": "values",
+                               "C": "array", "D": "values", "T": "positive"}),
+    (no.delay_steps, {"delay": 0.5, "T": 1.0}, {"delay": "nonnegative", "T": "positive"}),
+    (no.observer_matrix, {"Phi": PLANT.Phi, "C": PLANT.C, "F": F, "tau": 1},
+     {"Phi": "array", "C": "array", "F": "array", "tau": "index"}),
+    (no.error_system, {"plant": PLANT, "F": F, "Q": Q, "tau": 1, "residual": "paper"},
+     {"F": "array", "Q": "array", "tau": "index", "residual": "name"}),
+    (no.g_rf, {"plant": PLANT, "F": F, "Q": Q, "tau": 1}, {"F": "array", "tau": "index"}),
+    (no.eq11_response, {"plant": PLANT, "F": F, "Q": Q, "tau": 1, "z": [2.0, 3.0j]},
+     {"F": "array", "tau": "index", "z": "values"}),
+    (no.frequency_gain, {"sys": G, "n_freq": 50}, {"sys": "name", "n_freq": "count"}),
+    (no.markov_parameters, {"sys": G, "count": 4}, {"sys": "name", "count": "count"}),
+    (no.simulate, {"plant": PLANT, "F": F, "Q": Q, "tau": 1, "u": np.zeros((K, 1)),
+                   "d": np.zeros((K, 1)), "f": np.zeros((K, 2))},
+     {"F": "array", "Q": "array", "tau": "index", "u": "array", "d": "array", "f": "array"}),
+    (no.propagate_error, {"plant": PLANT, "F": F, "tau": 1, "d": np.zeros((K, 1)),
+                          "f": np.zeros((K, 2)), "e0": np.zeros(2)},
+     {"F": "array", "tau": "index", "d": "array", "f": "array", "e0": "array"}),
+    (es.check_system, {"Phi": PLANT.Phi, "C": PLANT.C, "Gamma_d": PLANT.Gamma_d, "tau": 1},
+     {"Phi": "array", "C": "array", "Gamma_d": "values", "tau": "index"}),
+    (es.decoupled_observer, {"Phi": PLANT.Phi, "C": PLANT.C, "Gamma_d": PLANT.Gamma_d,
+                             "tau": 1, "poles": [0.2], "mode": "left"},
+     {"Phi": "array", "C": "array", "Gamma_d": "values", "tau": "index", "poles": "array",
+      "mode": "name"}),
+    (nex.continuous_matrix, {"Phi": PLANT.Phi, "T": 1.0, "decimals": 3},
+     {"Phi": "array", "T": "positive", "decimals": "index"}),
+    (nex.hold_integrals, {"A": np.ones((2, 2)), "T": 1.0, "n_points": 101},
+     {"A": "array", "T": "positive", "n_points": "count"}),
+    (nex.stabilising_feedback, {"plant": PLANT, "poles": (0.5, 0.6)}, {"poles": "array"}),
+    (mm.minimal, {"G": G, "tol": 1e-9}, {"G": "name", "tol": "nonnegative"}),
+    (mm.fir_filter, {"taps": np.ones((2, 1, 1)), "dt": 1.0}, {"taps": "values", "dt": "positive"}),
+    (mm.fir_model_matching, {"G": G2, "Lambda": np.eye(2), "order": 1},
+     {"G": "name", "Lambda": "array", "order": "index"}),
+    (mm.column_delays, {"G": G2, "max_steps": 5}, {"G": "name", "max_steps": "count"}),
+    (mm.hinf_norm_sdp, {"G": G, "solver": "CLARABEL"}, {"G": "name", "solver": "name"}),
+    (isolation.matching_error_gain, {"G": G, "P": ct.ss([], [], [], [[1.0], [0.0]], dt=1.0),
+                                     "n_freq": 50},
+     {"G": "name", "P": "name", "n_freq": "count"}),
+]
+PROBES = [p for fn, good, kinds in CASES for p in bad_calls(fn, good, kinds)]
+
+
+@pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
+                         ids=[fn.__qualname__ for fn, _, _ in CASES])
+def test_the_good_calls_work(fn, good):
+    """Each probe starts from a call that succeeds, so a refusal is due to the bad argument."""
+    assert probe(lambda: fn(**good)) == "accepted"
+
+
+@pytest.mark.parametrize(("label", "call"), PROBES, ids=[label for label, _ in PROBES])
+def test_bad_input_is_refused_clearly(label, call):
+    assert probe(call) == "clear"
+
+
+def test_zero_frequencies_and_negative_counts_are_refused():
+    """Regression: zero frequencies, a negative Markov-parameter count and a negative
+    tolerance were accepted."""
+    with pytest.raises(ValueError, match="n_freq must be an integer >= 1"):
+        no.frequency_gain(G, 0)
+    with pytest.raises(ValueError, match="n_freq must be an integer >= 1"):
+        isolation.matching_error_gain(G, ct.ss([], [], [], [[1.0], [0.0]], dt=1.0), 0)
+    with pytest.raises(ValueError, match="count must be an integer >= 1"):
+        no.markov_parameters(G, -1)
+    with pytest.raises(ValueError, match="tol must be a non-negative"):
+        mm.minimal(G, -1e-3)
+    assert no.markov_parameters(G, 3).shape == (3, 1, 2)

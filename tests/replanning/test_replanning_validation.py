@@ -1,0 +1,80 @@
+"""Bad input to the set-point re-planning chapter's entry points is refused clearly (issue 15).
+
+Each probe replaces one argument of a good call by a bad value
+(:func:`ftcbook.book.probes.bad_calls`) and must raise ``ValueError``/``TypeError`` from the
+library or a named ``ftcbook`` error.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ftcbook.book.probes import bad_calls, probe
+from ftcbook.replanning import discrete_tsm as dt
+from ftcbook.replanning import holonomic_robot as hr
+from ftcbook.replanning.problem import ReplanningProblem, case_study
+from ftcbook.replanning.receding_horizon import receding_horizon
+
+TSM = dt.DiscreteTSM()
+ROBOT = hr.HolonomicRobot(n_samples=20)
+N = 20
+R = np.zeros((N + 1, 2))
+PROBLEM = case_study()
+E0 = np.array([[1.0, 0.5], [0.0, 0.0]])
+D1, D2 = hr.input_uncertainty(300)
+ELEMENTWISE = "values-nan-inf-empty"
+TSM_ARGS = {name: getattr(TSM, name) for name in (
+    "beta", "q", "p", "alpha1", "n1", "m1", "alpha2", "n2", "m2", "h")}
+
+CASES = [
+    (dt.DiscreteTSM, TSM_ARGS, {"beta": "positive", "q": "count", "p": "count",
+                                "alpha1": "positive", "n1": "count", "alpha2": "positive",
+                                "h": "positive"}),
+    # elementwise kernels of the control law propagate NaN as numpy does (their callers check)
+    (TSM.manifold, {"e1": [0.1, 0.2], "e2": [0.0, 0.1]},
+     {"e1": ELEMENTWISE, "e2": ELEMENTWISE}),
+    (TSM.control, {"e1": [0.1, 0.2], "e2": [0.0, 0.1], "f": [0.0, 0.0], "g": 10.0},
+     {"e1": ELEMENTWISE, "e2": ELEMENTWISE, "f": ELEMENTWISE, "g": "values"}),
+    (dt.guarded_inverse_power, {"s": [0.1, -0.2], "a": 0.5, "tau": 0.1},
+     {"s": ELEMENTWISE, "a": "positive", "tau": "positive"}),
+    (dt.convergence_time_printed, {"e0": 1.0, "beta": 2.0, "gamma": 0.5},
+     {"e0": "real", "beta": "positive", "gamma": "positive"}),
+    (dt.time_to_reach, {"e0": 1.0, "beta": 2.0, "gamma": 0.5, "tol": 0.0},
+     {"e0": "real", "beta": "positive", "gamma": "positive", "tol": "nonnegative"}),
+    (hr.HolonomicRobot, {"h": 0.03, "n_samples": 300, "velocity_time_constant": 0.1},
+     {"h": "positive", "n_samples": "count", "velocity_time_constant": "positive"}),
+    (hr.input_uncertainty, {"n": 30, "size": 1.0, "seed": 0, "axes": 2},
+     {"n": "index", "size": "nonnegative", "seed": "index", "axes": "count"}),
+    (hr.simulate, {"robot": ROBOT, "tsm": TSM, "r_star": np.zeros((N + 2, 2)), "r": R,
+                   "x0": np.ones((2, 2)), "d1": 0.0, "d2": 0.0},
+     {"r_star": "array", "r": "array", "x0": "array", "d1": "values", "d2": "values"}),
+    (ReplanningProblem, {"tsm": TSM, "e0": E0, "d1": D1, "d2": D2, "period": 10},
+     {"e0": "array", "d1": "array", "d2": "array", "period": "count"}),
+    (case_study, {"size": 1.0, "period": 10, "seed": 0},
+     {"size": "nonnegative", "period": "count", "seed": "index"}),
+    (receding_horizon, {"problem": PROBLEM, "window": 5, "gtol": 1e-6, "max_iter": 200},
+     {"window": "count", "gtol": "positive", "max_iter": "count"}),
+]
+PROBES = [p for fn, good, kinds in CASES for p in bad_calls(fn, good, kinds)]
+
+
+@pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES[:-1]],
+                         ids=[fn.__qualname__ for fn, _, _ in CASES[:-1]])
+def test_the_good_calls_work(fn, good):
+    """Each probe starts from a call that succeeds, so a refusal is due to the bad argument
+    (the receding-horizon run, a minute long, is exercised by the chapter's own tests)."""
+    assert probe(lambda: fn(**good)) == "accepted"
+
+
+@pytest.mark.parametrize(("label", "call"), PROBES, ids=[label for label, _ in PROBES])
+def test_bad_input_is_refused_clearly(label, call):
+    assert probe(call) == "clear"
+
+
+def test_negative_uncertainty_count_is_refused():
+    """Regression: a negative number of uncertainty samples was accepted."""
+    with pytest.raises(ValueError, match="n must be an integer >= 0"):
+        hr.input_uncertainty(-5)
+    d1, d2 = hr.input_uncertainty(0)
+    assert d1.shape == d2.shape == (0, 2)

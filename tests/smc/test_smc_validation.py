@@ -1,0 +1,73 @@
+"""Bad input to the sliding-mode chapter's entry points is refused clearly (issue 15).
+
+Each probe replaces one argument of a good call by a bad value
+(:func:`ftcbook.book.probes.bad_calls`) and must raise ``ValueError``/``TypeError`` from the
+library or a named ``ftcbook`` error.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ftcbook.book.probes import bad_calls, probe
+from ftcbook.smc import fault_matrix as fm
+from ftcbook.smc import lyapunov_sdp as ls
+from ftcbook.smc.fixed_time_smc import FixedTimeTSM, polyakov_bound
+
+EX = fm.ThesisExample()
+TSM_ARGS = {"alpha1": 0.2, "alpha2": 10.0, "gamma1": (23, 11), "gamma2": (7, 5), "beta1": 11.0,
+            "beta2": 0.7, "xi1": (11, 15), "xi2": (13, 7), "tau": 0.01}
+TSM = FixedTimeTSM(**TSM_ARGS)
+E, C = np.array([[0.0], [1.0]]), np.array([[2.0, 3.0]])
+A = np.array([[0.0, 1.0], [1.0, 0.0]])
+
+CASES = [
+    (FixedTimeTSM, TSM_ARGS, {"alpha1": "positive", "alpha2": "positive", "beta1": "positive",
+                              "beta2": "positive", "tau": "positive", "gamma1": "array"}),
+    # an elementwise kernel of the control law: NaN propagates as in numpy (callers check)
+    (TSM.manifold, {"e1": [0.1, -0.2], "e2": [0.0, 0.3]},
+     {"e1": "values-nan-inf-empty", "e2": "values-nan-inf-empty"}),
+    (polyakov_bound, {"alpha": 1.0, "beta": 1.0, "p": 0.5, "q": 1.5, "k": 1.0},
+     {"alpha": "positive", "beta": "positive", "p": "positive", "q": "positive",
+      "k": "positive"}),
+    (fm.fault_tolerant_input, {"u_star": [1.0, 2.0], "theta_hat": [0.9, 1.1], "floor": 0.05},
+     {"u_star": "array", "theta_hat": "array", "floor": "positive"}),
+    (fm.DisturbanceObserver, {"Ao": EX.Ao, "D": EX.D, "K": EX.K},
+     {"Ao": "array", "D": "array", "K": "array"}),
+    (fm.FaultMatrixObserver, {"A": EX.A, "E": EX.E, "C": EX.C, "L": EX.L},
+     {"A": "array", "E": "array", "C": "array", "L": "array"}),
+    (fm.ThesisExample, {"t_final": 2.0, "t_switch": 1.0, "theta_hat0": 1.5, "x0": (0.0, 0.0)},
+     {"t_final": "positive", "t_switch": "positive", "theta_hat0": "real", "x0": "array"}),
+    (fm.simulate_example, {"ex": fm.ThesisExample(t_final=0.2, t_switch=0.1),
+                           "sample_time": 1e-2, "floor": 0.05},
+     {"sample_time": "positive", "floor": "positive"}),
+    (fm.simulate_example, {"ex": fm.ThesisExample(t_final=0.2, t_switch=0.1),
+                           "sample_time": None, "method": "LSODA", "rtol": 1e-6, "atol": 1e-8},
+     {"method": "name", "rtol": "positive", "atol": "positive"}),
+    (ls.verify, {"P": np.diag([1.0, 3.0]), "E": E, "C": C},
+     {"P": "array", "E": "array", "C": "array"}),
+    (ls.assumption1, {"E": E, "C": C, "p_max": 1e3, "tol": 1e-7},
+     {"E": "array", "C": "array", "p_max": "positive", "tol": "positive"}),
+    (ls.observer_design, {"A": A, "E": E, "C": C, "c": 0.0},
+     {"A": "array", "E": "array", "C": "array", "c": "real"}),
+]
+PROBES = [p for fn, good, kinds in CASES for p in bad_calls(fn, good, kinds)]
+
+
+@pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
+                         ids=[f"{fn.__qualname__}-{i}" for i, (fn, _, _) in enumerate(CASES)])
+def test_the_good_calls_work(fn, good):
+    """Each probe starts from a call that succeeds, so a refusal is due to the bad argument."""
+    assert probe(lambda: fn(**good)) == "accepted"
+
+
+@pytest.mark.parametrize(("label", "call"), PROBES, ids=[label for label, _ in PROBES])
+def test_bad_input_is_refused_clearly(label, call):
+    assert probe(call) == "clear"
+
+
+def test_unknown_integrator_is_refused():
+    """Regression: an unknown integrator name reached solve_ivp."""
+    with pytest.raises(ValueError, match="method must be one of 'RK45'"):
+        fm.simulate_example(sample_time=None, method="Euler")
