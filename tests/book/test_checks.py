@@ -121,3 +121,12 @@ def test_bad_calls_replace_one_argument_at_a_time():
         call()
     assert all(n == 3 for a, n in seen[:4]) and all(a == [1.0, 2.0] for a, n in seen[4:])
     assert np.shape(seen[3][0]) == (3,)  # one entry too many
+
+
+def test_instance_names_the_expected_type():
+    assert checks.instance(3, int, "n") == 3
+    assert checks.instance(2.0, (int, float), "x") == 2.0
+    with pytest.raises(TypeError, match="plant must be a dict; got list"):
+        checks.instance([], dict, "plant")
+    with pytest.raises(TypeError, match="x must be a int or float; got str"):
+        checks.instance("a", (int, float), "x")

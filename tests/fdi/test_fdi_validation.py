@@ -13,7 +13,16 @@ import pytest
 from ftcbook.book.probes import bad_calls, probe
 from ftcbook.fdi import delayed_feedback as dfb
 from ftcbook.fdi import example as ex
-from ftcbook.fdi import gains, lifted, recovery, references, residuals, separation, signals
+from ftcbook.fdi import (
+    gains,
+    lifted,
+    recovery,
+    references,
+    residuals,
+    scoring,
+    separation,
+    signals,
+)
 from ftcbook.fdi.design import design_fdi, paper_design
 from ftcbook.fdi.simulation import simulate_fdi
 
@@ -25,6 +34,9 @@ S = DESIGN.n_sensors
 DESIGN_ARGS = {"A": ex.A, "B": ex.B, "E": ex.E, "C": ex.C, "L": gains.paper_observer_gains(),
                "K": ex.K, "tau": ex.TAU, "W": ex.W_BOUND, "V": [ex.ETA_BOUND] * S,
                "V_fault": [ex.ETA_FAULT_BOUND] * S, "eps": 1e-2}
+SIM = simulate_fdi(DESIGN, XBAR, UBAR, faults=[(0, 3, None)], rng=0, n_trials=2, initial="zero")
+MEMBERSHIP = DESIGN.healthy_test[0]
+EXCLUDED = np.array([[False, True, False], [True, True, True]])
 
 CASES = [
     (references.require_nominal_reference, {"A": ex.A, "B": ex.B, "xbar": XBAR, "ubar": UBAR,
@@ -97,8 +109,48 @@ CASES = [
      {"eps": "positive", "gains": "name", "tau": "count"}),
     (design_fdi, DESIGN_ARGS, {"A": "array", "B": "values", "K": "values", "tau": "count",
                                "eps": "positive", "W": "values"}),
+    (MEMBERSHIP.margin, {"points": np.zeros(2)}, {"points": "array"}),
+    (MEMBERSHIP.contains, {"points": np.zeros(2), "tol": 1e-9},
+     {"points": "array", "tol": "nonnegative"}),
+    (scoring.fault_events, {"sim": SIM, "tau": TAU}, {"tau": "count"}),
+    (scoring.score_simulation, {"design": DESIGN, "sim": SIM, "xbar": XBAR,
+                                "separated": np.ones((9, S), bool)},
+     {"xbar": "array", "separated": "array"}),
+    (dfb.lmi_delayed_feedback, {"A": ex.A, "B": ex.B, "tau": 2, "rho": 1.5},
+     {"A": "array", "B": "values", "tau": "count", "rho": "positive"}),
+    (dfb.minimise_delayed_loop_radius, {"A": ex.A, "B": ex.B, "tau": 2, "starts": [ex.K]},
+     {"A": "array", "B": "values", "tau": "count", "starts": "array"}),
+    (gains.match_printed_gains, {"A": ex.A, "C": ex.C, "gains": ex.PRINTED_OBSERVER_GAINS,
+                                 "pole_range": ex.OBSERVER_POLE_RANGE, "gain_decimals": 3},
+     {"A": "array", "C": "array", "gains": "array", "pole_range": "array",
+      "gain_decimals": "count"}),
+    (residuals.sensor_index, {"design": DESIGN, "i": 1}, {"i": "index"}),
+    (residuals.select_estimator, {"excluded": EXCLUDED, "previous": np.zeros(2, int)},
+     {"excluded": "values", "previous": "array"}),
+    (separation.separation_margins, {"design": DESIGN, "xbar": XBAR, "ubar": UBAR},
+     {"xbar": "array", "ubar": "array"}),
+    (separation.obstacle_in_state_plane, {"design": DESIGN, "i": 0}, {"i": "index"}),
+    (signals.zonotope_points, {"rng": RNG, "Z": DESIGN.W, "k": 3, "mode": "mixed"},
+     {"k": "index", "mode": "name"}),
+    (simulate_fdi, {"design": DESIGN, "xbar": XBAR, "ubar": UBAR, "faults": [(0, 3, None)],
+                    "rng": 0, "n_trials": 2, "noise": "mixed", "initial": "zero"},
+     {"faults": "values-empty", "noise": "name"}),
 ]
 PROBES = [p for fn, good, kinds in CASES for p in bad_calls(fn, good, kinds)]
+PROBES += [(f"simulate_fdi(rng={label})",
+            lambda seed=seed: simulate_fdi(DESIGN, XBAR, UBAR, rng=seed, initial="zero"))
+           for label, seed in (("nan", np.nan), ("inf", np.inf), ("text", "x"),
+                               ("negative", -1))]
+
+GAPS: dict[str, str] = {}
+"""Probes the library still fails (issue 15), as strict xfails: none are left."""
+
+
+def _marked(label, call):
+    if label in GAPS:
+        return pytest.param(label, call, id=label,
+                            marks=pytest.mark.xfail(strict=True, reason=GAPS[label]))
+    return pytest.param(label, call, id=label)
 
 
 @pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
@@ -108,7 +160,7 @@ def test_the_good_calls_work(fn, good):
     assert probe(lambda: fn(**good)) == "accepted"
 
 
-@pytest.mark.parametrize(("label", "call"), PROBES, ids=[label for label, _ in PROBES])
+@pytest.mark.parametrize(("label", "call"), [_marked(label, call) for label, call in PROBES])
 def test_bad_input_is_refused_clearly(label, call):
     assert probe(call) == "clear"
 

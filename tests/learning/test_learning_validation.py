@@ -10,8 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ftcbook.arm.parameters import irb120_point_mass
 from ftcbook.book.probes import bad_calls, probe
 from ftcbook.learning import feedback_error_learning as fel
+from ftcbook.learning import yardsticks as ys
 from ftcbook.learning.cmac import CMAC
 
 H = 0.01
@@ -19,6 +21,9 @@ T = np.arange(200) * H
 P = np.sin(2 * np.pi * T / 2.0)
 REF = fel.reference_from_positions(P, H)
 NET = CMAC(0.0, REF.duration, 50, 4)
+CONTROLLER = fel.FBEController(fel.unit_mass(), REF, NET, 3.5, 3.5, 0.5)
+PASS = CONTROLLER.run_pass(train=False)
+OMEGA = np.linspace(0.0, 10.0, 21)
 
 CASES = [
     (CMAC, {"low": [0.0, -1.0], "high": [1.0, 1.0], "levels": 10, "n_tilings": 4},
@@ -36,12 +41,39 @@ CASES = [
     (REF.with_step, {"t_step": 1.0, "jump": 0.5}, {"t_step": "nonnegative", "jump": "real"}),
     (fel.FBEController, {"plant": fel.unit_mass(), "reference": REF, "cmac": NET, "kp": 3.5,
                          "kv": 3.5, "alpha": 0.5, "inputs": "time"},
-     {"kp": "nonnegative", "kv": "nonnegative", "alpha": "nonnegative", "inputs": "name"}),
+     {"plant": "name", "reference": "name", "cmac": "name", "kp": "nonnegative",
+      "kv": "nonnegative", "alpha": "nonnegative", "inputs": "name"}),
+    (fel.FBEController, {"plant": fel.unit_mass(), "reference": REF, "cmac": NET, "kp": 3.5,
+                         "kv": 3.5, "alpha": 0.5, "limit_rate": 0.0, "bound": 1e6},
+     {"limit_rate": "nonnegative", "bound": "positive"}),
+    (CONTROLLER.learn, {"n_iterations": 2, "y0": [0.0, 0.0]},
+     {"n_iterations": "count", "y0": "array"}),
+    (CONTROLLER.run_pass, {"y0": [0.0, 0.0], "train": False, "feedforward": np.zeros(REF.n_steps)},
+     {"y0": "array", "feedforward": "array"}),
+    (PASS.rms_error, {"reference": REF}, {"reference": "name"}),
+    (fel.Reference, {"h": H, "y": REF.y, "ydot": REF.ydot},
+     {"h": "positive", "y": "array", "ydot": "array"}),
+    (fel.arm_joint, {"arm": irb120_point_mass(), "friction": 0.1},
+     {"arm": "name", "friction": "nonnegative"}),
+    (fel.best_feedforward, {"controller": CONTROLLER, "solver": "CLARABEL"},
+     {"controller": "name", "solver": "name"}),
+    (fel.feedforward_residual, {"controller": CONTROLLER}, {"controller": "name"}),
+    (ys.affine_feedforward, {"controller": CONTROLLER}, {"controller": "name"}),
+    (ys.floor_rows, {"controllers": {"pd": CONTROLLER}}, {"controllers": "name"}),
+    (ys.energy_above, {"signal": np.sin(T), "h": H, "frequency": 1.0},
+     {"signal": "values", "h": "positive", "frequency": "nonnegative"}),
+    (ys.loop_real_part, {"kp": 3.5, "kv": 3.5, "omega": OMEGA},
+     {"kp": "positive", "kv": "nonnegative", "omega": "values"}),
+    (ys.sign_change, {"kp": 3.5, "kv": 1.0, "omega": OMEGA},
+     {"kp": "positive", "kv": "nonnegative", "omega": "values"}),
 ]
 PROBES = [p for fn, good, kinds in CASES for p in bad_calls(fn, good, kinds)]
-CONTROLLER = fel.FBEController(fel.unit_mass(), REF, NET, 3.5, 3.5, 0.5)
-PROBES += bad_calls(CONTROLLER.learn, {"n_iterations": 2, "y0": [0.0, 0.0]},
-                    {"n_iterations": "count", "y0": "array"})
+GAPS: dict[str, str] = {}  # probe -> why it is not refused clearly yet (issue 15): none left
+
+
+def _param(label: str, call) -> object:
+    marks = [pytest.mark.xfail(strict=True, reason=GAPS[label])] if label in GAPS else []
+    return pytest.param(label, call, marks=marks, id=label)
 
 
 @pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
@@ -51,6 +83,11 @@ def test_the_good_calls_work(fn, good):
     assert probe(lambda: fn(**good)) == "accepted"
 
 
-@pytest.mark.parametrize(("label", "call"), PROBES, ids=[label for label, _ in PROBES])
+@pytest.mark.parametrize(("label", "call"), [_param(*p) for p in PROBES])
 def test_bad_input_is_refused_clearly(label, call):
     assert probe(call) == "clear"
+
+
+def test_every_recorded_gap_is_a_probe():
+    """A gap names a probe that exists (a stale entry would hide nothing and mislead)."""
+    assert set(GAPS) <= {label for label, _ in PROBES}

@@ -7,15 +7,18 @@ library or a named ``ftcbook`` error, before IPOPT or SNOPT sees the data.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
 from ftcbook.book.probes import bad_calls, probe
-from ftcbook.mpcc.penalty import solve_penalty
+from ftcbook.mpcc.penalty import penalty_program, solve_penalty
+from ftcbook.mpcc.polish import polish_point, polish_program
 from ftcbook.mpcc.program import MPCC
-from ftcbook.mpcc.scholtes import solve_scholtes
+from ftcbook.mpcc.scholtes import scholtes_program, solve_scholtes
 from ftcbook.mpcc.snopt_lcc import solve_snopt_lcc
-from ftcbook.mpcc.stages import make_solver
+from ftcbook.mpcc.stages import Stages, make_solver, positive
 
 
 def jr1() -> MPCC:
@@ -28,7 +31,10 @@ def jr1() -> MPCC:
 
 
 MP = jr1()
+Z = MP.prog.decision_variables()
 X0 = np.array([0.2, 0.3])
+RESULT = solve_scholtes(MP, X0)
+STAGES = Stages.start(MP, "scholtes", "ipopt", None, 1e-6, 1e-6, time.perf_counter())
 CASES = [
     (solve_scholtes, {"problem": MP, "x0": X0, "sigma0": 1.0, "shrink": 0.1,
                       "sigma_min": 1e-9, "solver": "ipopt"},
@@ -46,8 +52,37 @@ CASES = [
     (MP.constraint_violation, {"x": X0}, {"x": "array"}),
     (MP.objective, {"x": X0}, {"x": "array"}),
     (make_solver, {"solver": "ipopt"}, {"solver": "name"}),
+    (solve_scholtes, {"problem": MP, "x0": X0, "complementarity_tol": 1e-6,
+                      "feasibility_tol": 1e-6, "max_retries": 2, "polish": True},
+     {"complementarity_tol": "positive", "feasibility_tol": "positive", "max_retries": "index"}),
+    (solve_penalty, {"problem": MP, "x0": X0, "solver": "ipopt", "feasibility_tol": 1e-6},
+     {"solver": "name", "feasibility_tol": "positive"}),
+    (scholtes_program, {"problem": MP, "sigma": 0.1}, {"sigma": "positive"}),
+    (penalty_program, {"problem": MP, "rho": 10.0}, {"rho": "positive"}),
+    (polish_program, {"problem": MP, "x": X0}, {"x": "array"}),
+    (polish_point, {"stages": STAGES, "x": X0}, {"x": "array"}),
+    (positive, {"value": 1.0, "name": "v"}, {"value": "positive"}),
+    (Stages.start, {"problem": MP, "method": "scholtes", "solver": "ipopt", "user_options": None,
+                    "complementarity_tol": 1e-6, "feasibility_tol": 1e-6, "t0": 0.0},
+     {"solver": "name", "complementarity_tol": "positive", "feasibility_tol": "positive",
+      "t0": "real"}),
+    (STAGES.solve, {"prog": MP.prog, "guess": X0}, {"guess": "array"}),
+    # sigma / penalty / parameter may be NaN by design (the method has none), so only x
+    (STAGES.finish, {"x": RESULT.x, "sigma": 0.0, "penalty": 0.0, "parameter": 0.0},
+     {"x": "array"}),
+    (RESULT.value, {"v": Z}, {"v": "values-empty"}),
 ]
 PROBES = [p for fn, good, kinds in CASES for p in bad_calls(fn, good, kinds)]
+
+GAPS: dict[str, str] = {}
+"""Probes the library still fails (issue 15), as strict xfails: none are left."""
+
+
+def _marked(label, call):
+    if label in GAPS:
+        return pytest.param(label, call, id=label,
+                            marks=pytest.mark.xfail(strict=True, reason=GAPS[label]))
+    return pytest.param(label, call, id=label)
 
 
 @pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
@@ -57,7 +92,7 @@ def test_the_good_calls_work(fn, good):
     assert probe(lambda: fn(**good)) == "accepted"
 
 
-@pytest.mark.parametrize(("label", "call"), PROBES, ids=[label for label, _ in PROBES])
+@pytest.mark.parametrize(("label", "call"), [_marked(label, call) for label, call in PROBES])
 def test_bad_input_is_refused_clearly(label, call):
     assert probe(call) == "clear"
 

@@ -10,11 +10,12 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 import pytest
+from scipy.linalg import expm
 
 from ftcbook.book.probes import bad_calls, probe
+from ftcbook.ncs import detection, isolation, lemma2_gaps
 from ftcbook.ncs import eigenstructure as es
 from ftcbook.ncs import example as nex
-from ftcbook.ncs import isolation
 from ftcbook.ncs import model_matching as mm
 from ftcbook.ncs import observer as no
 
@@ -28,6 +29,17 @@ K = 8
 SAMPLE = {"A": np.ones((2, 2)), "B": [[1.0], [0.0]], "B_d": [[1.0], [1.0]],
           "B_f": [[0.0, 1.0], [0.0, 0.0]], "C": np.eye(2), "D": [[0.0, 0.0], [1.0, 0.0]],
           "T": 1.0}
+RS = np.random.default_rng(7)
+PHI3, GD3 = expm(0.6 * RS.normal(size=(3, 3))), RS.normal(size=(3, 1))
+QS = np.linalg.svd(np.hstack([GD3, PHI3 @ GD3 + PHI3 @ PHI3 @ GD3]).T)[2][-1:]
+G3 = es.effective_output(PHI3, np.eye(3), 2)
+LEFT = es.assign_left_eigenvectors(PHI3, G3, QS, [0.2, 0.1])
+G3R = es.effective_output(PHI3, np.eye(3), 1)
+MAKE = {"Phi": PLANT.Phi, "Gamma": PLANT.Gamma, "Gamma_d": PLANT.Gamma_d,
+        "Gamma_f": PLANT.Gamma_f, "C": PLANT.C, "D": PLANT.D, "T": 1.0}
+DET_CASE = {"false_alarm_probability": [0.5, 0.0, 0.0], "detection_probability": [1.0, 0.9, 0.5],
+            "mean_delay": [0.0, 1.0, 2.0]}
+G_SQUARE = ct.ss([[0.5]], [[1.0]], [[1.0]], [[1.0]], dt=1.0)
 
 CASES = [
     (no.sample_plant, SAMPLE, {"A": "array", "B": "values", "B_d": "values", "B_f": "values",
@@ -68,8 +80,41 @@ CASES = [
     (isolation.matching_error_gain, {"G": G, "P": ct.ss([], [], [], [[1.0], [0.0]], dt=1.0),
                                      "n_freq": 50},
      {"G": "name", "P": "name", "n_freq": "count"}),
+    (no.SampledPlant, MAKE, {"Phi": "array", "Gamma": "values", "Gamma_d": "values",
+                             "Gamma_f": "values", "C": "array", "D": "values", "T": "positive"}),
+    (no.make_plant, MAKE, {"Phi": "array", "Gamma": "values", "Gamma_d": "values",
+                           "Gamma_f": "values", "C": "array", "D": "values", "T": "positive"}),
+    (no.g_rd, {"plant": PLANT, "F": F, "Q": Q, "tau": 1, "residual": "paper"},
+     {"plant": "name", "F": "array", "Q": "array", "tau": "index", "residual": "name"}),
+    (es.require_observable, {"Phi": PLANT.Phi, "C": PLANT.C, "tol": 1e-9},
+     {"Phi": "array", "C": "array", "tol": "nonnegative"}),
+    (es.effective_output, {"Phi": PHI3, "C": np.eye(3), "tau": 2},
+     {"Phi": "array", "C": "array", "tau": "index"}),
+    (es.admissible_q, {"Phi": PHI3, "C": np.eye(3), "Gamma_d": GD3, "tau": 1},
+     {"Phi": "array", "C": "array", "Gamma_d": "values", "tau": "index"}),
+    (es.assign_left_eigenvectors, {"Phi": PHI3, "G": G3, "H": QS, "poles": [0.2, 0.1]},
+     {"Phi": "array", "G": "array", "H": "array", "poles": "array"}),
+    (es.assign_right_eigenvectors, {"Phi": PHI3, "G": G3R, "V": GD3, "poles": [0.2, -0.3]},
+     {"Phi": "array", "G": "array", "V": "values", "poles": "array"}),
+    (es.lemma2_residuals, {"Phi": PHI3, "C": np.eye(3), "Gamma_d": GD3, "tau": 2, "F": LEFT.F,
+                           "Q": QS},
+     {"Phi": "array", "C": "array", "Gamma_d": "values", "tau": "index", "F": "array",
+      "Q": "array"}),
+    (mm.exact_inverse, {"G": G_SQUARE, "P0": [[1.0]]}, {"G": "name", "P0": "array"}),
+    (isolation.fir_matching_rows, {"G": G, "orders": (0,), "n_freq": 50},
+     {"G": "name", "orders": "values-empty", "n_freq": "count"}),
+    (lemma2_gaps.lemma2_counterexamples, {"seed": 7, "markov_terms": 4},
+     {"seed": "index", "markov_terms": "count"}),
+    (detection.quiet_threshold, {"case": DET_CASE, "thresholds": [0.1, 0.2, 0.3]},
+     {"case": "name", "thresholds": "array"}),
 ]
 PROBES = [p for fn, good, kinds in CASES for p in bad_calls(fn, good, kinds)]
+GAPS: dict[str, str] = {}  # probe -> why it is not refused clearly yet (issue 15): none left
+
+
+def _param(label: str, call) -> object:
+    marks = [pytest.mark.xfail(strict=True, reason=GAPS[label])] if label in GAPS else []
+    return pytest.param(label, call, marks=marks, id=label)
 
 
 @pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
@@ -79,9 +124,14 @@ def test_the_good_calls_work(fn, good):
     assert probe(lambda: fn(**good)) == "accepted"
 
 
-@pytest.mark.parametrize(("label", "call"), PROBES, ids=[label for label, _ in PROBES])
+@pytest.mark.parametrize(("label", "call"), [_param(*p) for p in PROBES])
 def test_bad_input_is_refused_clearly(label, call):
     assert probe(call) == "clear"
+
+
+def test_every_recorded_gap_is_a_probe():
+    """A gap names a probe that exists (a stale entry would hide nothing and mislead)."""
+    assert set(GAPS) <= {label for label, _ in PROBES}
 
 
 def test_zero_frequencies_and_negative_counts_are_refused():

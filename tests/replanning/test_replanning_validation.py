@@ -13,6 +13,8 @@ import pytest
 from ftcbook.book.probes import bad_calls, probe
 from ftcbook.replanning import discrete_tsm as dt
 from ftcbook.replanning import holonomic_robot as hr
+from ftcbook.replanning import sweeps
+from ftcbook.replanning.nlp import nlp_optimum
 from ftcbook.replanning.problem import ReplanningProblem, case_study
 from ftcbook.replanning.receding_horizon import receding_horizon
 
@@ -26,6 +28,11 @@ D1, D2 = hr.input_uncertainty(300)
 ELEMENTWISE = "values-nan-inf-empty"
 TSM_ARGS = {name: getattr(TSM, name) for name in (
     "beta", "q", "p", "alpha1", "n1", "m1", "alpha2", "n2", "m2", "h")}
+SMALL = ReplanningProblem(TSM, E0, D1[:40], D2[:40], period=10)   # four held offsets
+DR0 = np.zeros((SMALL.n_slow, SMALL.axes))
+OPT = nlp_optimum(SMALL).dr
+RO = SMALL.rollout(DR0)
+LAM2 = SMALL.costates(RO)[1]
 
 CASES = [
     (dt.DiscreteTSM, TSM_ARGS, {"beta": "positive", "q": "count", "p": "count",
@@ -53,10 +60,38 @@ CASES = [
      {"e0": "array", "d1": "array", "d2": "array", "period": "count"}),
     (case_study, {"size": 1.0, "period": 10, "seed": 0},
      {"size": "nonnegative", "period": "count", "seed": "index"}),
+    (SMALL.rollout, {"dr": DR0}, {"dr": "array"}),
+    (SMALL.cost, {"dr": DR0}, {"dr": "array"}),
+    (SMALL.cost_and_gradient, {"dr": DR0, "tau": 0.05}, {"dr": "array", "tau": "positive"}),
+    (SMALL.gradient, {"dr": DR0, "tau": None}, {"dr": "array"}),
+    (SMALL.costates, {"ro": RO, "tau": 0.05}, {"ro": "name", "tau": "positive"}),
+    (SMALL.thesis_stationarity, {"ro": RO, "lam2": LAM2}, {"ro": "name", "lam2": "array"}),
+    (nlp_optimum, {"problem": SMALL, "dr0": DR0, "max_iter": 3000, "tol": 1e-10,
+                   "speed_limit": None},
+     {"problem": "name", "dr0": "array", "max_iter": "count", "tol": "positive"}),
+    (nlp_optimum, {"problem": SMALL, "speed_limit": 10.0}, {"speed_limit": "positive"}),
+    (sweeps.sweep, {"problem": SMALL, "update": "gradient", "relaxation": 0.5, "tau": 0.05,
+                    "tol": 1e-4, "max_iter": 500, "dr0": OPT},
+     {"problem": "name", "update": "name", "relaxation": "positive", "tau": "positive",
+      "tol": "positive", "max_iter": "count", "dr0": "array"}),
+    (sweeps.sweep_quasi_newton, {"problem": SMALL, "dr0": OPT, "gtol": 1e-6, "max_iter": 500,
+                                 "fix_first": OPT[0]},
+     {"problem": "name", "dr0": "array", "gtol": "positive", "max_iter": "count",
+      "fix_first": "array"}),
+    (ROBOT.f, {"x2": [0.1, 0.2]}, {"x2": ELEMENTWISE}),
+    (ROBOT.step, {"x1": np.zeros(2), "x2": np.zeros(2), "u": np.ones(2), "d1": 0.0, "d2": 0.0},
+     {"x1": ELEMENTWISE, "x2": ELEMENTWISE, "u": ELEMENTWISE, "d1": ELEMENTWISE,
+      "d2": ELEMENTWISE}),
     (receding_horizon, {"problem": PROBLEM, "window": 5, "gtol": 1e-6, "max_iter": 200},
      {"window": "count", "gtol": "positive", "max_iter": "count"}),
 ]
 PROBES = [p for fn, good, kinds in CASES for p in bad_calls(fn, good, kinds)]
+GAPS: dict[str, str] = {}  # probe -> why it is not refused clearly yet (issue 15): none left
+
+
+def _param(label: str, call) -> object:
+    marks = [pytest.mark.xfail(strict=True, reason=GAPS[label])] if label in GAPS else []
+    return pytest.param(label, call, marks=marks, id=label)
 
 
 @pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES[:-1]],
@@ -67,9 +102,14 @@ def test_the_good_calls_work(fn, good):
     assert probe(lambda: fn(**good)) == "accepted"
 
 
-@pytest.mark.parametrize(("label", "call"), PROBES, ids=[label for label, _ in PROBES])
+@pytest.mark.parametrize(("label", "call"), [_param(*p) for p in PROBES])
 def test_bad_input_is_refused_clearly(label, call):
     assert probe(call) == "clear"
+
+
+def test_every_recorded_gap_is_a_probe():
+    """A gap names a probe that exists (a stale entry would hide nothing and mislead)."""
+    assert set(GAPS) <= {label for label, _ in PROBES}
 
 
 def test_negative_uncertainty_count_is_refused():

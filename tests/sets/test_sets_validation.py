@@ -17,6 +17,9 @@ from ftcbook.sets.zonotope import Zonotope
 Z = Zonotope([1.0, 0.0], [[1.0, 0.5, 0.0], [0.0, 0.5, 1.0]])
 W = Zonotope.from_box([0.1, 0.1])
 A = np.array([[0.5, 0.1], [0.0, 0.4]])
+B = np.array([[1.0], [0.5]])
+W1 = Zonotope.from_box([0.1])
+OMEGA = inv.mrpi_outer(A, W, 1e-2).Omega
 
 CASES = [
     (Zonotope, {"center": [1.0, 0.0], "generators": np.eye(2)},
@@ -41,8 +44,22 @@ CASES = [
     (inv.verify_rpi, {"A": A, "W": W, "Omega": inv.mrpi_outer(A, W, 1e-2).Omega},
      {"A": "array"}),
     (inv.homothetic_rpi, {"A": A, "W": W, "P": Zonotope.from_box([1.0, 1.0])}, {"A": "array"}),
+    (inv.mrpi_outer, {"A": A, "W": W1, "eps": 1e-2, "B": B, "max_s": 1000},
+     {"W": "name", "B": "array", "max_s": "count"}),
+    (inv.verify_rpi, {"A": A, "W": W1, "Omega": inv.mrpi_outer(A, W1, 1e-2, B=B).Omega, "B": B,
+                      "max_subsets": 10_000},
+     {"W": "name", "Omega": "name", "B": "array", "max_subsets": "count"}),
+    (inv.homothetic_rpi, {"A": A, "W": W1, "P": Zonotope.from_box([1.0, 1.0]), "B": B},
+     {"W": "name", "P": "name", "B": "array"}),
+    (inv.facet_subsets, {"Omega": OMEGA}, {"Omega": "name"}),
 ]
 PROBES = [p for fn, good, kinds in CASES for p in bad_calls(fn, good, kinds)]
+GAPS: dict[str, str] = {}  # probe -> why it is not refused clearly yet (issue 15): none left
+
+
+def _param(label: str, call) -> object:
+    marks = [pytest.mark.xfail(strict=True, reason=GAPS[label])] if label in GAPS else []
+    return pytest.param(label, call, marks=marks, id=label)
 
 
 @pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
@@ -52,6 +69,11 @@ def test_the_good_calls_work(fn, good):
     assert probe(lambda: fn(**good)) == "accepted"
 
 
-@pytest.mark.parametrize(("label", "call"), PROBES, ids=[label for label, _ in PROBES])
+@pytest.mark.parametrize(("label", "call"), [_param(*p) for p in PROBES])
 def test_bad_input_is_refused_clearly(label, call):
     assert probe(call) == "clear"
+
+
+def test_every_recorded_gap_is_a_probe():
+    """A gap names a probe that exists (a stale entry would hide nothing and mislead)."""
+    assert set(GAPS) <= {label for label, _ in PROBES}

@@ -22,7 +22,16 @@ from ftcbook.arm.newton_euler import (
 )
 from ftcbook.arm.observers import LinearObserver
 from ftcbook.arm.parameters import ArmParameters
-from ftcbook.book.checks import as_batch, finite_array, integer, positive
+from ftcbook.book.checks import (
+    as_batch,
+    finite_array,
+    finite_matrix,
+    finite_vector,
+    instance,
+    integer,
+    nonnegative,
+    positive,
+)
 
 DOUBLE_INTEGRATOR = (np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]),
                      np.array([[1.0, 0.0]]))
@@ -48,6 +57,7 @@ class ClosedLoopRun:
     def settling_time(self, tol: float = 1e-3) -> float:
         """First sample time after which every estimation error stays below ``tol`` (rad,
         rad/s); 0 if it never exceeds it, and ``inf`` if it is still above at the end."""
+        tol = nonnegative(tol, "tol")
         above = np.nonzero(self.estimation_error().max(axis=1) > tol)[0]
         if not len(above):
             return 0.0
@@ -63,6 +73,8 @@ class ClosedLoop:
 
     def __init__(self, plant: ArmParameters, model: ArmParameters, K: ArrayLike,
                  observer: LinearObserver, q_ref: ArrayLike) -> None:
+        instance(plant, ArmParameters, "plant")
+        instance(model, ArmParameters, "model")
         self.plant, self.model, self.observer = plant, model, observer
         self.K = finite_array(K, "K").reshape(1, 2) if np.size(K) == 2 else \
             finite_array(K, "K", (1, 2))
@@ -89,10 +101,10 @@ class ClosedLoop:
 
     def state(self, q: ArrayLike, qd: ArrayLike, x_hat: ArrayLike) -> NDArray:
         """Closed-loop state with the observer set to give the estimate ``x_hat`` (3, 2)."""
-        q = np.asarray(q, dtype=float)
-        x_hat = np.asarray(x_hat, dtype=float)
+        q, qd = finite_vector(q, "q", 3), finite_vector(qd, "qd", 3)
+        x_hat = finite_matrix(x_hat, (3, self.observer.P.shape[0]), "x_hat")
         z = np.array([self.observer.initial_state(x_hat[j], [q[j]]) for j in range(3)])
-        return np.concatenate([q, np.asarray(qd, dtype=float), z.ravel()])
+        return np.concatenate([q, qd, z.ravel()])
 
     def jacobian(self, s: ArrayLike, h: float = 1e-6) -> NDArray[np.float64]:
         """Central-difference Jacobian of :meth:`rhs` at ``s`` (for local stability)."""

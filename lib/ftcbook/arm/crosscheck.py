@@ -18,11 +18,13 @@ from ftcbook.arm import kinematics as kin
 from ftcbook.arm import multibody as mb
 from ftcbook.arm import newton_euler as ne
 from ftcbook.arm.parameters import ArmParameters
+from ftcbook.book.checks import instance
 
 
 def kinematics_gap(arm: ArmParameters, q: ArrayLike) -> float:
     """Largest distance (m) between the closed-form tool position, the chained transforms of
     eq. (3.5) and Drake's kinematics, over the poses ``q`` of shape ``(B, 3)``."""
+    instance(arm, ArmParameters, "arm")
     q = np.asarray(q, dtype=float)
     closed = kin.forward_kinematics(arm, q)
     chain = kin.link_transforms(arm, q)[:, 3, :3, 3]
@@ -47,6 +49,7 @@ def dynamics_gaps(arm: ArmParameters, q: ArrayLike, qd: ArrayLike,
     """Largest disagreement of our ``tau`` (3.17), ``M``, ``V`` and ``G`` (3.26) with Drake's
     ``MultibodyPlant`` and Pinocchio at the states ``(q, qd, qdd)``, each ``(B, 3)``
     (N m for torques, kg m² for ``M``)."""
+    instance(arm, ArmParameters, "arm")
     q, qd, qdd = (np.asarray(a, dtype=float) for a in (q, qd, qdd))
     plant, context = mb.drake_plant(arm)
     tau_pin, M_pin = _pinocchio(arm, q, qd, qdd)

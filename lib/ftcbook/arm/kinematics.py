@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftcbook.arm.parameters import R_FIXED, ArmParameters
-from ftcbook.book.checks import as_batch, nonnegative
+from ftcbook.book.checks import as_batch, finite, finite_array, nonnegative
 
 
 class UnreachableTargetError(ValueError):
@@ -40,6 +40,7 @@ def homogeneous(R: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.fl
 
 def link_rotations(q: NDArray[np.float64]) -> NDArray[np.float64]:
     """``^{i-1}_i R`` for the three joints, shape ``(B, 3, 3, 3)`` for ``q`` of shape ``(B, 3)``."""
+    q = finite_array(q, "q", (None, 3))
     return np.einsum("iab,nibc->niac", R_FIXED, rot_z(q))
 
 
@@ -152,6 +153,8 @@ def inverse_kinematics_thesis(arm: ArmParameters, p: ArrayLike, sign_q1: float =
     eq. (3.23) assumes (``pi/2 - theta_2``), and eq. (3.25) gets the ``- theta_2`` of eq. (3.23).
     """
     pb, single = as_batch(p, 3, "p")
+    if finite(sign_q1, "sign_q1") not in (1.0, -1.0):
+        raise ValueError(f"sign_q1 must be +1 or -1 (the ± of eq. (3.18)); got {sign_q1!r}")
     px, py, pz = pb.T
     l1, l2, l3 = arm.lengths
     with np.errstate(invalid="ignore", divide="ignore"):

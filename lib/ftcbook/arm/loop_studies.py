@@ -16,6 +16,7 @@ from ftcbook.arm import kinematics as kin
 from ftcbook.arm.computed_torque import ClosedLoopRun, observer_stability_margin, simulate
 from ftcbook.arm.observers import LinearObserver
 from ftcbook.arm.parameters import ArmParameters
+from ftcbook.book.checks import finite_array, finite_matrix, finite_vector, instance, integer
 from ftcbook.control.linear_design import controllability_matrix
 
 
@@ -25,7 +26,11 @@ def ackermann_by_hand(A: ArrayLike, B: ArrayLike, poles: ArrayLike) -> dict[str,
 
     Returns ``{"Q_c": ..., "char": coefficients of phi (highest first), "K": ...}``.
     """
-    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    A = finite_matrix(A, None, "A")
+    B = finite_matrix(B, (A.shape[0], 1), "B")   # one input: Q_c must be square
+    if isinstance(poles, (str, bytes)):
+        raise TypeError(f"poles must be numbers; got {poles!r}")
+    finite_array(np.abs(np.asarray(poles, dtype=complex)), "poles")
     n = A.shape[0]
     Qc = controllability_matrix(A, B)
     char = np.real(np.poly(np.asarray(poles)))
@@ -42,7 +47,8 @@ def observer_race(arm: ArmParameters, K: ArrayLike, observers: Iterable[LinearOb
     """Each observer in the loop (exact model, regulation to zero) from rest at ``q0``, started
     with the same error: angles right, every rate estimate off by ``-rate_error`` rad/s (a
     reduced-order observer cannot be wrong about the angle it measures). Keyed by kind."""
-    q0 = np.asarray(q0, dtype=float)
+    q0 = finite_vector(q0, "q0", 3)
+    observers = [instance(obs, LinearObserver, "each of observers") for obs in observers]
     x_hat0 = np.column_stack([q0, -rate_error * np.ones(3)])
     return {obs.kind: simulate(arm, arm, K, obs, q0,
                                np.array([obs.initial_state(x_hat0[j], [q0[j]]) for j in range(3)]),
@@ -55,6 +61,7 @@ def margin_map(arm: ArmParameters, L: ArrayLike, n: int = 121
     """:func:`~ftcbook.arm.computed_torque.observer_stability_margin` on an ``n x n`` grid of
     ``(theta_2, theta_3)`` in ``[-pi, pi]`` (joint 1 plays no part). Returns the grid's angles
     (rad) and the margin, indexed ``[i2, i3]``."""
+    n = integer(n, "n", 1)
     angles = np.radians(np.linspace(-180, 180, n))
     Q2, Q3 = np.meshgrid(angles, angles, indexing="ij")
     poses = np.column_stack([np.zeros(Q2.size), Q2.ravel(), Q3.ravel()])
@@ -63,6 +70,7 @@ def margin_map(arm: ArmParameters, L: ArrayLike, n: int = 121
 
 def scaled_masses(arm: ArmParameters, factor: float, name: str) -> ArmParameters:
     """``arm`` with every link mass multiplied by ``factor`` (geometry and inertia kept)."""
+    instance(arm, ArmParameters, "arm")
     return ArmParameters(arm.lengths, factor * arm.masses, arm.com, arm.inertia, name=name)
 
 
@@ -72,6 +80,10 @@ def model_error_rows(plants: Mapping[str, ArmParameters], model: ArmParameters, 
                      n_samples: int = 401) -> list[dict[str, object]]:
     """The move from ``q0`` to ``q_ref`` with the controller's ``model`` driving each plant
     (observer started at zero): final angle error (°, largest joint) and tool error (mm)."""
+    instance(plants, Mapping, "plants")
+    for name, plant in plants.items():
+        instance(plant, ArmParameters, f"plants[{name!r}]")
+    finite_vector(target, "target", 3)
     rows = []
     for name, plant in plants.items():
         r = simulate(plant, model, K, observer, q0, np.zeros((3, observer.order)), q_ref,

@@ -31,7 +31,14 @@ from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 from pydrake.systems.framework import Context
 
 from ftcbook.arm.parameters import R_FIXED, ArmParameters
-from ftcbook.book.checks import as_batch, choice, no_system_exit, positive, same_batch
+from ftcbook.book.checks import (
+    as_batch,
+    choice,
+    instance,
+    no_system_exit,
+    positive,
+    same_batch,
+)
 
 TOOL_FRAME = "tool"
 """Name of the Drake frame on link 3 at the tool point ``arm.origins[3]``."""
@@ -55,6 +62,7 @@ def pinocchio_model(arm: ArmParameters) -> tuple[pin.Model, pin.Data]:
     data : pinocchio.Data
         Workspace for the algorithms (``rnea``, ``crba``, ``aba``, ...).
     """
+    instance(arm, ArmParameters, "arm")
     model = pin.Model()
     model.gravity.linear = np.array([0.0, -arm.gravity, 0.0])
     parent = 0
@@ -97,6 +105,7 @@ def drake_plant(arm: ArmParameters) -> tuple[MultibodyPlant, Context]:
     context : pydrake.systems.framework.Context
         A default context of ``plant``.
     """
+    instance(arm, ArmParameters, "arm")
     plant = MultibodyPlant(time_step=0.0)
     parent_frame = plant.world_frame()
     for i in range(3):
@@ -120,6 +129,7 @@ def drake_plant(arm: ArmParameters) -> tuple[MultibodyPlant, Context]:
 
 def _states(plant: MultibodyPlant, q: ArrayLike, qd: ArrayLike | None = None,
             qdd: ArrayLike | None = None) -> tuple[list[NDArray[np.float64]], bool]:
+    instance(plant, MultibodyPlant, "plant")
     n = plant.num_positions()
     arrays = [as_batch(q, n, "q")]
     names = ["q"]

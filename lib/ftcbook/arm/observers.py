@@ -13,13 +13,21 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftcbook.book.checks import finite_array
+from ftcbook.book.checks import choice, finite_array, finite_matrix
 from ftcbook.control.linear_design import observer_gain
+
+OBSERVER_KINDS = ("full-order", "reduced-order")
+"""The kinds of :class:`LinearObserver` built here."""
 
 
 @dataclass(frozen=True)
 class LinearObserver:
-    """``z' = F z + G y + H u``, ``x_hat = P z + Q y``."""
+    """``z' = F z + G y + H u``, ``x_hat = P z + Q y``.
+
+    Shapes: ``F`` ``(k, k)``, ``G`` ``(k, p)``, ``H`` ``(k, m)``, ``P`` ``(n, k)``, ``Q``
+    ``(n, p)``, all finite; ``kind`` one of :data:`OBSERVER_KINDS`. ``ValueError`` or
+    ``TypeError`` otherwise.
+    """
 
     F: NDArray[np.float64]
     G: NDArray[np.float64]
@@ -28,6 +36,19 @@ class LinearObserver:
     Q: NDArray[np.float64]
     kind: str
 
+    def __post_init__(self) -> None:
+        F = finite_matrix(self.F, None, "F")
+        k = F.shape[0]
+        if F.shape != (k, k):
+            raise ValueError(f"F must be square; got shape {F.shape}")
+        G = finite_matrix(self.G, (k, None), "G")
+        H = finite_matrix(self.H, (k, None), "H")
+        P = finite_matrix(self.P, (None, k), "P")
+        Q = finite_matrix(self.Q, (P.shape[0], G.shape[1]), "Q")
+        choice(self.kind, OBSERVER_KINDS, "kind")
+        for name, value in (("F", F), ("G", G), ("H", H), ("P", P), ("Q", Q)):
+            object.__setattr__(self, name, value)
+
     @property
     def order(self) -> int:
         """Number of observer states."""
@@ -35,12 +56,13 @@ class LinearObserver:
 
     def estimate(self, z: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
         """State estimate ``P z + Q y``."""
-        return self.P @ np.asarray(z, dtype=float) + self.Q @ np.asarray(y, dtype=float)
+        z, y = finite_array(z, "z"), finite_array(y, "y")
+        return self.P @ z + self.Q @ y
 
     def derivative(self, z: ArrayLike, y: ArrayLike, u: ArrayLike) -> NDArray[np.float64]:
         """Observer dynamics ``F z + G y + H u``."""
-        return (self.F @ np.asarray(z, dtype=float) + self.G @ np.asarray(y, dtype=float)
-                + self.H @ np.asarray(u, dtype=float))
+        z, y, u = finite_array(z, "z"), finite_array(y, "y"), finite_array(u, "u")
+        return self.F @ z + self.G @ y + self.H @ u
 
     def initial_state(self, x_hat0: ArrayLike, y0: ArrayLike) -> NDArray[np.float64]:
         """Observer state ``z`` whose estimate is ``x_hat0`` when the output is ``y0``.
@@ -48,7 +70,8 @@ class LinearObserver:
         Raises ``ValueError`` if no ``z`` gives that estimate (a reduced-order observer cannot
         disagree with the measured output).
         """
-        rhs = np.asarray(x_hat0, dtype=float) - self.Q @ np.asarray(y0, dtype=float)
+        x_hat0, y0 = finite_array(x_hat0, "x_hat0"), finite_array(y0, "y0")
+        rhs = x_hat0 - self.Q @ y0
         z, *_ = np.linalg.lstsq(self.P, rhs, rcond=None)
         if not np.allclose(self.P @ z, rhs, atol=1e-12):
             raise ValueError(f"no {self.kind} observer state gives the estimate {x_hat0!r} "

@@ -19,14 +19,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ftcbook.book.checks import finite_array, finite_matrix, finite_vector, nonnegative
+from ftcbook.book.checks import finite, finite_array, finite_matrix, finite_vector, nonnegative
 
 GRAVITY = 9.81
 """Magnitude of gravity, m/s^2, acting along world ``-y``."""
 
 
 def rot_x(angle: float) -> NDArray[np.float64]:
-    """Rotation matrix about ``x`` by ``angle`` radians."""
+    """Rotation matrix about ``x`` by ``angle`` radians (a finite number)."""
+    angle = finite(angle, "angle")
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 

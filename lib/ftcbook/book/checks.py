@@ -186,6 +186,15 @@ def choice(value: object, choices: Iterable[str], name: str) -> str:
     return value
 
 
+def instance(value: object, cls: type | tuple[type, ...], name: str) -> object:
+    """``value`` unchanged; ``TypeError`` naming ``name`` and the expected type(s) unless it is an
+    instance of ``cls`` (so a wrong object fails at the entry point, not deep inside)."""
+    if not isinstance(value, cls):
+        names = " or ".join(c.__name__ for c in (cls if isinstance(cls, tuple) else (cls,)))
+        raise TypeError(f"{name} must be a {names}; got {type(value).__name__}")
+    return value
+
+
 @contextmanager
 def no_system_exit(solver: str) -> Iterator[None]:
     """Run a solver call; a ``SystemExit`` it raises becomes :class:`SolverExit` naming it."""

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
-from ftcbook.book.checks import finite_array
+from ftcbook.book.checks import finite_array, positive
 
 
 class InfeasibleDesign(RuntimeError):
@@ -74,6 +74,7 @@ def lmi_delayed_feedback(A: ArrayLike, B: ArrayLike, tau: int,
         If the LMI has no solution (or the solver fails) for this ``rho``.
     """
     Ae, Be, Ce = extended_system(A, B, tau)
+    positive(rho, "rho")
     n = np.atleast_2d(A).shape[0]
     Nn, m = Ae.shape[0], Be.shape[1]
     lead = Nn - n
@@ -113,6 +114,7 @@ def minimise_delayed_loop_radius(A: ArrayLike, B: ArrayLike, tau: int,
     converges to a stabilising gain.
     """
     Ae, Be, Ce = extended_system(A, B, tau)
+    finite_array(starts, "starts")
     shape = (Be.shape[1], Ce.shape[0])
 
     def radius(k: NDArray) -> float:

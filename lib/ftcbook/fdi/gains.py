@@ -14,7 +14,7 @@ from itertools import permutations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftcbook.book.checks import finite_array
+from ftcbook.book.checks import finite_array, integer
 from ftcbook.control.linear_design import observer_gain
 from ftcbook.fdi import example as ex
 
@@ -101,6 +101,7 @@ def match_printed_gains(A: ArrayLike = ex.A, C: Sequence[ArrayLike] = ex.C,
         If the numbers of gains and sensors differ, no pairing keeps every gain finite-violation
         (real poles), or two pairings tie.
     """
+    integer(gain_decimals, "gain_decimals", low=1)
     A = np.asarray(A, dtype=float)
     gains = [np.atleast_2d(np.asarray(g, dtype=float)) for g in gains]
     C = [np.atleast_2d(np.asarray(c, dtype=float)) for c in C]

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array, nonnegative
 from ftcbook.sets.zonotope import Zonotope
 
 MEMBERSHIP_TOL = 1e-9
@@ -60,14 +61,18 @@ class Membership:
     def margin(self, points: ArrayLike) -> NDArray[np.float64]:
         """``max_j (H_j r - h_j)`` over all facets, shape (B,): ``<= 0`` inside; for unit
         normals a positive value is a lower bound on the Euclidean distance to the set."""
-        P = np.asarray(points, dtype=float).reshape(-1, self.zonotope.dim)
+        P = finite_array(points, "points", nonempty=False)
+        if P.ndim == 0 or P.shape[-1] != self.zonotope.dim:
+            raise ValueError(f"points must have last axis {self.zonotope.dim}; got {P.shape}")
+        P = P.reshape(-1, self.zonotope.dim)
         return np.max(P @ self.H.T - self.h, axis=1)
 
     def contains(self, points: ArrayLike, tol: float = MEMBERSHIP_TOL) -> NDArray[np.bool_]:
         """Whether each point (last axis of ``points``) lies in the set up to ``tol``."""
-        P = np.asarray(points, dtype=float)
+        P = finite_array(points, "points", nonempty=False)
+        nonnegative(tol, "tol")
         shape = P.shape[:-1]
-        if P.shape[-1] != self.zonotope.dim:
+        if P.ndim == 0 or P.shape[-1] != self.zonotope.dim:
             raise ValueError(f"points must have last axis {self.zonotope.dim}; got {P.shape}")
         P = P.reshape(-1, self.zonotope.dim)
         if self._angles is None:

@@ -91,6 +91,9 @@ def select_estimator(excluded: ArrayLike, previous: ArrayLike | None = None) -> 
     ``excluded`` has shape (..., n_sensors). Where every estimator is excluded the result is
     ``previous`` (or -1 without it): the paper assumes at least one healthy sensor.
     """
+    finite_array(excluded, "excluded")
+    if previous is not None:
+        finite_array(previous, "previous", nonempty=False)
     ex_ = np.asarray(excluded, dtype=bool)
     ok = ~ex_
     first = np.argmax(ok, axis=-1)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array, finite_matrix, integer
 from ftcbook.fdi.design import FDIDesign
 from ftcbook.fdi.membership import Membership
 from ftcbook.fdi.simulation import FDISimulation
@@ -44,6 +45,7 @@ class FaultEvents:
 
 def fault_events(sim: FDISimulation, tau: int) -> FaultEvents:
     """Extract the fault events of ``sim`` and whether and when each was flagged (vectorised)."""
+    integer(tau, "tau", low=1)
     Bt, T, S = sim.flagged.shape
     t_idx = np.arange(T)
     flag_t = np.where(sim.flagged, t_idx[None, :, None], T)
@@ -87,7 +89,9 @@ def score_simulation(design: FDIDesign, sim: FDISimulation, xbar: ArrayLike,
         ``missed_where_separated`` / ``missed_where_not_separated``, ``faulty_tests_separated``;
         the same keys ``..._per_sensor`` as lists.
     """
-    xbar = np.asarray(xbar, dtype=float)
+    xbar = finite_matrix(xbar, (None, sim.x.shape[-1]), "xbar")
+    if separated is not None:
+        finite_array(separated, "separated", (None, design.n_sensors))
     tau, S = design.tau, design.n_sensors
     Bt, T, _ = sim.flagged.shape
     healthy_w, faulty_w = sim.window == 0, sim.window == 2

@@ -119,6 +119,9 @@ def simulate_fdi(design: FDIDesign, xbar: ArrayLike, ubar: ArrayLike,
     -------
     FDISimulation
     """
+    if not isinstance(rng, (np.random.Generator, np.random.BitGenerator,
+                            np.random.SeedSequence, type(None))):
+        integer(rng, "rng", low=0)
     rng = np.random.default_rng(rng)
     xbar, ubar = _checked_run(design, xbar, ubar, n_trials, dwell, initial)
     Bt, T = int(n_trials), ubar.shape[0]

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import integer
 from ftcbook.fdi.design import FDIDesign
 from ftcbook.fdi.separation import reference_outputs
 from ftcbook.governor.curvature import point_segment_distance
@@ -82,8 +83,7 @@ def certify_run(design: FDIDesign, model: SlowModel, x0: ArrayLike, U: ArrayLike
     list of StepCertificate
         One per slow step ``k = 0..T-1``; step 0 has no previous point (only (a) at ``xi_0``).
     """
-    if n_dense < 2:
-        raise ValueError(f"n_dense must be >= 2; got {n_dense}")
+    integer(n_dense, "n_dense", low=2)
     U = np.asarray(U, dtype=float).reshape(-1, model.m)
     X = model.simulate(x0, U)
     xbar, ubar = model.fast_reference(x0, U)

@@ -150,6 +150,8 @@ class Plan:
 def solved_plan(step: StepProblem, U: NDArray, solve_time: float, solver: str, detail: str,
                 iterations: int = 0) -> Plan:
     """An ``'optimal'`` :class:`Plan` of the inputs ``U`` with its states and cost (22a)."""
+    nonnegative(solve_time, "solve_time")
+    integer(iterations, "iterations", low=0)
     return Plan("optimal", U, step.states(U), step.cost(U), solve_time, solver, detail,
                 iterations)
 
@@ -157,6 +159,7 @@ def solved_plan(step: StepProblem, U: NDArray, solve_time: float, solver: str, d
 def segment_qp_fallback(qp: Plan, solve_time: float, solver: str, why: str) -> Plan:
     """The documented fallback of a failed segment program: the facet-fixed segment QP's plan
     (status ``'segment_qp'``, still segment-exclusive) if it solved, else ``'infeasible'``."""
+    nonnegative(solve_time, "solve_time")
     if qp.success:
         return Plan("segment_qp", qp.U, qp.X, qp.cost, solve_time, "clarabel",
                     f"{solver} failed ({why}); segment QP used")

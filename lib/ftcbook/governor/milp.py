@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import Bounds, LinearConstraint, milp
 
-from ftcbook.book.checks import positive
+from ftcbook.book.checks import finite_array, integer, nonnegative, positive
 from ftcbook.governor.baseline_solution import BaselineSolution, SolverFailure, finish, number
 from ftcbook.governor.step import StepProblem
 
@@ -76,8 +76,7 @@ class PWLCost:
 
     def points(self, e_max: float) -> NDArray[np.float64]:
         """Tangent points ``0, +-e_min g^k`` (``< e_max``) and ``+-e_max``."""
-        if e_max <= 0:
-            raise ValueError(f"e_max must be positive; got {e_max}")
+        positive(e_max, "e_max")
         k = int(np.floor(np.log(e_max / self.e_min) / np.log(self.ratio))) + 1 \
             if e_max > self.e_min else 0
         pos = self.e_min * self.ratio ** np.arange(k)
@@ -86,8 +85,8 @@ class PWLCost:
 
     def envelope(self, e: ArrayLike, e_max: float) -> NDArray[np.float64]:
         """The approximation ``f(e) = max_k (2 e_k e - e_k^2)`` (for checks)."""
+        e = finite_array(e, "e", nonempty=False)
         p = self.points(e_max)
-        e = np.asarray(e, dtype=float)
         return np.max(2 * p * e[..., None] - p ** 2, axis=-1)
 
 
@@ -127,6 +126,7 @@ class MILPLayout:
 
     def ux(self, ell: int) -> tuple[slice, slice | None]:
         """Slices of ``u_ell`` and ``x_ell`` (None for the data ``x_0``)."""
+        integer(ell, "ell", low=0, high=self.Np - 1)
         m, n = self.m, self.n
         return (slice(self.iU + ell * m, self.iU + (ell + 1) * m),
                 None if ell == 0 else slice(self.iX + (ell - 1) * n, self.iX + ell * n))
@@ -149,6 +149,7 @@ class Rows:
     """Rows ``lo <= row x <= hi`` of a linear program, collected in order."""
 
     def __init__(self, nv: int) -> None:
+        integer(nv, "nv", low=1)
         self.nv = nv
         self.rows: list[NDArray] = []
         self.lo: list[float] = []
@@ -293,6 +294,8 @@ def solve_milp(problem: StepProblem, pwl: PWLCost | None = None, time_limit: flo
     ValueError
         On bad options.
     """
+    if time_limit != np.inf:                     # inf: HiGHS's "no limit"
+        positive(time_limit, "time_limit")
     if time_limit <= 0 or not (0 <= mip_rel_gap < 1):
         raise ValueError(f"need time_limit > 0 and 0 <= mip_rel_gap < 1; got {time_limit}, "
                          f"{mip_rel_gap}")
@@ -347,6 +350,7 @@ def highs_solution(p: StepProblem, res, t0: float, size: dict) -> BaselineSoluti
 def facet_choice_ok(problem: StepProblem, U: ArrayLike, tol: float = 1e-7) -> bool:
     """Whether every constrained segment has a facet that both end points are beyond at level
     ``1 + margin`` (the MILP's shared-face condition), up to ``tol`` (relative to ``h_j``)."""
+    nonnegative(tol, "tol")
     xi = problem.mapped(U)
     for (a, b), (i, ob) in itertools.product(problem.segments(), enumerate(problem.obstacles)):
         pa = problem.point(a, i, xi)

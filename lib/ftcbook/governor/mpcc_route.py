@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydrake.solvers import MathematicalProgram
 
+from ftcbook.book.checks import choice, finite
 from ftcbook.governor.config import GovernorConfig, Plan, segment_qp_fallback, solved_plan
 from ftcbook.governor.obstacles import Polytope
 from ftcbook.governor.pointwise import segment_qp
@@ -129,6 +130,7 @@ def segments_clear(step: StepProblem, Us: NDArray, segs: list[tuple[int, int]]) 
 def run_mpcc(mp: MPCC, init: NDArray, solver: str, config: GovernorConfig) -> MPCCResult:
     """One MPCC solve (:func:`ftcbook.mpcc.scholtes.solve_scholtes` with the configured
     sigma schedule, or :func:`ftcbook.mpcc.snopt_lcc.solve_snopt_lcc`)."""
+    choice(solver, MPCC_SOLVERS, "solver")
     c = config
     if solver == "scholtes":
         return solve_scholtes(mp, init, sigma0=c.mpcc_sigma0, shrink=c.mpcc_shrink,
@@ -141,6 +143,8 @@ def run_mpcc(mp: MPCC, init: NDArray, solver: str, config: GovernorConfig) -> MP
 def mpcc_attempt(step: StepProblem, config: GovernorConfig, start: NDArray,
                  segs: list[tuple[int, int]], solver: str, t0: float) -> Plan | str:
     """One MPCC solve from the plan ``start``: the accepted and LP-checked plan, or why not."""
+    choice(solver, MPCC_SOLVERS, "solver")
+    finite(t0, "t0")
     name = "ipopt-scholtes" if solver == "scholtes" else "snopt-lcc"
     try:
         mp, U, init = kkt_program(step, start, segs)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftcbook.book.checks import finite_array
+from ftcbook.book.checks import finite_array, finite_matrix, finite_vector, nonnegative
 from ftcbook.fdi.design import FDIDesign
 from ftcbook.fdi.separation import obstacle_halfspaces
 
@@ -33,15 +33,18 @@ class Polytope:
     H: NDArray[np.float64]
     h: NDArray[np.float64]
 
+    def __post_init__(self) -> None:
+        H = finite_matrix(self.H, None, "H")
+        finite_vector(self.h, "h", H.shape[0])
+
     def gauge(self, points: ArrayLike) -> NDArray[np.float64]:
         """``max_j H_j zeta / h_j``: ``<= 1`` inside, ``> 1`` outside (shape of leading axes)."""
-        P = np.asarray(points, dtype=float)
+        P = finite_array(points, "points")
         return np.max(P @ (self.H / self.h[:, None]).T, axis=-1)
 
     def inflated(self, delta: float) -> Polytope:
         """``{H zeta <= h + delta |H_j|_2}``, a superset of ``O (+) delta B_2`` (Remark 6)."""
-        if delta < 0:
-            raise ValueError(f"delta must be >= 0; got {delta}")
+        nonnegative(delta, "delta")
         return Polytope(self.H, self.h + delta * np.linalg.norm(self.H, axis=1))
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
-from ftcbook.book.checks import no_system_exit
+from ftcbook.book.checks import finite_array, no_system_exit
 from ftcbook.governor.config import GovernorConfig, Plan
 from ftcbook.governor.program import base_program, quiet_symbolic, warm_start
 from ftcbook.governor.step import StepProblem
@@ -35,6 +35,7 @@ def facet_choice(step: StepProblem, xi_w: NDArray, pairs: list[tuple[int, int]])
     """Per pair ``(a, b)`` of point indices (``a = b`` for a point, ``-1`` = ``xi_prev``) and
     obstacle, the facet with the largest gauge of the worse end point at the mapped points
     ``xi_w`` (only facets that the fixed previous point is beyond)."""
+    finite_array(xi_w, "xi_w")
     lvl = step.level
     choice = []
     for a, b in pairs:

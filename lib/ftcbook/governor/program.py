@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydrake.solvers import IpoptSolver, MathematicalProgram, SolverOptions
 
-from ftcbook.book.checks import no_system_exit
+from ftcbook.book.checks import finite_array, no_system_exit
 from ftcbook.governor.step import StepProblem
 
 
@@ -109,4 +109,4 @@ def ipopt_options() -> SolverOptions:
 
 def warm_start(step: StepProblem, U_warm: ArrayLike | None) -> NDArray[np.float64]:
     """The warm start ``U_warm`` as an (Np, m) array; the input targets ``r_u`` by default."""
-    return step.r_u if U_warm is None else np.asarray(U_warm, dtype=float).reshape(step.r_u.shape)
+    return step.r_u if U_warm is None else finite_array(U_warm, "U_warm").reshape(step.r_u.shape)

@@ -139,6 +139,7 @@ def receding_horizon(gov: Governor, n_steps: int, solve: Solve, steps_per_turn: 
                      radius: float, x0: ArrayLike | None, progress: str | None) -> Horizon:
     """Run ``solve`` in receding horizon along the circle with the fallback of the module
     docstring; ``progress`` is the title of a tqdm bar (None: no bar)."""
+    integer(n_steps, "n_steps", low=1)
     c, model = gov.config, gov.model
     R, Ur = circle_slow_reference(model, radius, steps_per_turn, int(n_steps) + c.Np)
     x = R[0].copy() if x0 is None else np.asarray(x0, dtype=float)

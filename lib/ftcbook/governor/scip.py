@@ -27,6 +27,7 @@ import time
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import integer, positive
 from ftcbook.governor.baseline_solution import BaselineSolution, SolverFailure, finish
 from ftcbook.governor.step import StepProblem
 
@@ -65,6 +66,7 @@ def solve_scip(problem: StepProblem, time_limit: float = 60.0, gap: float = 1e-6
     """
     from pyscipopt import Model
 
+    positive(time_limit, "time_limit")
     if time_limit <= 0 or not (0 <= gap < 1):
         raise ValueError(f"need time_limit > 0 and 0 <= gap < 1; got {time_limit}, {gap}")
     t0 = time.perf_counter()
@@ -117,6 +119,8 @@ def add_dynamics(mdl, p: StepProblem) -> tuple[list, list]:
 
 def point_bounds(problem: StepProblem, ell: int, i: int) -> tuple[NDArray, NDArray]:
     """Interval bounds of ``xi_ell^i`` from (22b) (``x_0`` is data)."""
+    integer(ell, "ell", low=0, high=problem.Np - 1)
+    integer(i, "i", low=0, high=problem.S - 1)
     T, P = problem.theta[i], problem.phi[i]
     ur = problem.u_bound * np.abs(P).sum(axis=1)
     if ell == 0:

@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 
-from ftcbook.book.checks import finite_array
+from ftcbook.book.checks import finite, finite_array, nonnegative
 from ftcbook.governor.obstacles import Polytope
 
 
@@ -106,7 +106,10 @@ def dual_certificate_holds(P: Polytope, a: ArrayLike, b: ArrayLike, mu: ArrayLik
     """Whether ``(mu, nu)`` is dual feasible for (25) with value ``>= level`` (up to ``tol``):
     then, by weak duality, ``lambda* >= level`` and (``level > 1``) the segment misses ``P``."""
     a, b = _segment(P, a, b)
-    mu = np.asarray(mu, dtype=float)
+    mu = finite_array(mu, "mu")
+    finite(nu, "nu")
+    finite(level, "level")
+    nonnegative(tol, "tol")
     return bool(np.all(mu >= -tol) and nu >= -tol and abs(P.h @ mu - 1.0) <= tol
                 and mu @ P.H @ (a - b) + nu >= -tol and mu @ P.H @ b - nu >= level - tol)
 

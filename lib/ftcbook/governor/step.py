@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftcbook.book.checks import finite_array, nonnegative, positive
+from ftcbook.book.checks import finite_array, integer, nonnegative, positive
 from ftcbook.fdi import example as ex
 from ftcbook.governor.obstacles import Polytope, require_origin_inside
 from ftcbook.governor.segment_lp import min_gauge_on_segment
@@ -38,6 +38,7 @@ def constrained_segments(Np: int, has_prev: bool) -> list[tuple[int, int]]:
     """Index pairs of the constrained segments (``-1`` = the previous applied point):
     ``[xi_{-1}, xi_0]`` (with a previous point) and ``[xi_l, xi_{l+1}]``, ``l = 0..Np-2``; for
     ``Np = 1`` without a previous point the point ``xi_0`` itself (``(0, 0)``)."""
+    integer(Np, "Np", low=1)
     segs = [(-1, 0)] if has_prev else []
     segs += [(ell, ell + 1) for ell in range(Np - 1)]
     return segs or [(0, 0)]
@@ -98,6 +99,9 @@ class StepProblem:
     du_bound: float | None = None
 
     def __post_init__(self) -> None:
+        for name in ("x0", "r_x", "r_u", "xi_prev", "u_prev"):
+            if getattr(self, name) is not None:
+                finite_array(getattr(self, name), name)
         n, m = self.n, self.m
         S = len(self.obstacles)
         if S < 1 or len(self.theta) != S or len(self.phi) != S:
@@ -118,9 +122,6 @@ class StepProblem:
             raise ValueError(f"xi_prev must be ({S}, {d}); got {self.xi_prev.shape}")
         if self.u_prev is not None and self.u_prev.shape != (m,):
             raise ValueError(f"u_prev must be ({m},); got {self.u_prev.shape}")
-        for name in ("x0", "r_x", "r_u", "xi_prev", "u_prev"):
-            if getattr(self, name) is not None:
-                finite_array(getattr(self, name), name)
         for name in ("u_bound", "x_bound", "Q"):
             positive(getattr(self, name), name)
         nonnegative(self.R, "R")
@@ -174,6 +175,8 @@ class StepProblem:
     def point(self, k: int, i: int, xi: NDArray) -> NDArray:
         """End point ``k`` of a segment for obstacle ``i``: ``xi_prev`` for ``k = -1``, else
         ``xi[k, i]`` (``xi`` the plan's mapped points, or their program variables)."""
+        integer(k, "k", low=-1)
+        integer(i, "i", low=0, high=self.S - 1)
         return self.xi_prev[i] if k < 0 else xi[k, i]
 
     def segment_gauges(self, U: ArrayLike) -> NDArray[np.float64]:

@@ -26,6 +26,7 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import choice, instance
 from ftcbook.learning.cmac import CMAC
 
 
@@ -90,7 +91,9 @@ def arm_joint(arm: object, friction: float = 0.0) -> Plant:
     both are taken from the Newton–Euler model (:mod:`ftcbook.arm.newton_euler`).
     """
     from ftcbook.arm import newton_euler as ne
+    from ftcbook.arm.parameters import ArmParameters
 
+    instance(arm, ArmParameters, "arm")
     m22 = float(ne.mass_matrix(arm, np.zeros(3))[1, 1])
     g0 = float(ne.gravity_torques(arm, np.zeros(3))[1])
     return pendulum(m22, g0, friction, name=f"arm joint 2 ({getattr(arm, 'name', 'arm')})")
@@ -190,6 +193,7 @@ class PassResult:
 
     def rms_error(self, reference: Reference) -> float:
         """RMS position tracking error ``p_d - p`` over the pass."""
+        instance(reference, Reference, "reference")
         return float(np.sqrt(np.mean((reference.y[:, 0] - self.y[:, 0]) ** 2)))
 
 
@@ -232,6 +236,9 @@ class FBEController:
     def __init__(self, plant: Plant, reference: Reference, cmac: CMAC, kp: float, kv: float,
                  alpha: float, *, limit_rate: float = 0.0, inputs: str = "time",
                  bound: float = 1e6) -> None:
+        instance(plant, Plant, "plant")
+        instance(reference, Reference, "reference")
+        instance(cmac, CMAC, "cmac")
         for label, val in (("kp", kp), ("kv", kv), ("alpha", alpha), ("limit_rate", limit_rate),
                            ("bound", bound)):
             if not np.isfinite(val) or val < 0:
@@ -373,6 +380,8 @@ def best_feedforward(controller: FBEController, solver: str = "CLARABEL") -> Fee
     RuntimeError
         If the solver does not report an optimal solution.
     """
+    instance(controller, FBEController, "controller")
+    choice(solver, cp.installed_solvers(), "solver")
     phi = controller.cmac.features(controller.cmac_inputs())
     target = controller.target()
     w = cp.Variable(phi.shape[1])
@@ -389,4 +398,5 @@ def best_feedforward(controller: FBEController, solver: str = "CLARABEL") -> Fee
 
 def feedforward_residual(controller: FBEController) -> float:
     """RMS of ``x_a - x*`` along the reference for the controller's current weights."""
+    instance(controller, FBEController, "controller")
     return float(np.sqrt(np.mean((controller.feedforward() - controller.target()) ** 2)))

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_array, instance, nonnegative, positive
 from ftcbook.learning import feedback_error_learning as fel
 
 
@@ -30,6 +31,7 @@ class AffineFit:
 def affine_feedforward(controller: fel.FBEController) -> AffineFit:
     """The best feed-forward affine in the desired state ``(p_d, v_d, a_d)``: a linear plant's
     exact inverse, so its residual measures the plant's nonlinearity along the reference."""
+    instance(controller, fel.FBEController, "controller")
     ref = controller.reference
     features = np.column_stack([ref.state_inputs(), np.ones(ref.n_steps)])
     target = controller.target()
@@ -42,6 +44,9 @@ def floor_rows(controllers: Mapping[str, fel.FBEController]) -> dict[str, dict[s
     """Rows ``label -> online residual RMS, least-squares floor, their ratio`` for trained
     controllers: the floor is :func:`~ftcbook.learning.feedback_error_learning.best_feedforward`,
     below which no weights of the same CMAC can go."""
+    instance(controllers, Mapping, "controllers")
+    for label, ctl in controllers.items():
+        instance(ctl, fel.FBEController, f"controllers[{label!r}]")
     rows = {}
     for label, ctl in controllers.items():
         online = fel.feedforward_residual(ctl)
@@ -58,6 +63,7 @@ def energy_above(signal: ArrayLike, h: float, frequency: float) -> float:
         raise ValueError("signal must hold at least two finite samples")
     if not (np.isfinite(h) and h > 0):
         raise ValueError(f"h must be positive and finite; got {h!r}")
+    nonnegative(frequency, "frequency")
     spec = np.abs(np.fft.rfft(x)) ** 2
     total = spec.sum()
     if total == 0:
@@ -72,12 +78,16 @@ def loop_real_part(kp: float, kv: float, omega: ArrayLike) -> NDArray[np.float64
     Its sign is that of ``k_p^2 + (k_v^2 - k_p) omega^2``: a frequency is corrected the right
     way by eq. (4.7) only where it is positive.
     """
-    s = 1j * np.asarray(omega, dtype=float)
+    positive(kp, "kp")
+    nonnegative(kv, "kv")
+    s = 1j * finite_array(omega, "omega")
     return ((kv * s + kp) / (s ** 2 + kv * s + kp)).real
 
 
 def sign_change(kp: float, kv: float, omega: ArrayLike) -> float:
     """The first ``omega`` of the grid where ``Re L < 0`` (nan if ``L`` stays positive there)."""
-    w = np.asarray(omega, dtype=float)
+    positive(kp, "kp")
+    nonnegative(kv, "kv")
+    w = finite_array(omega, "omega")
     neg = np.nonzero(loop_real_part(kp, kv, w) < 0)[0]
     return float(w[neg[0]]) if neg.size else float("nan")

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydrake.solvers import MathematicalProgram, SolverOptions
 
+from ftcbook.book.checks import integer
 from ftcbook.mpcc.polish import polish_point
 from ftcbook.mpcc.program import MPCC
 from ftcbook.mpcc.result import MPCCResult
@@ -106,8 +107,7 @@ def _schedule(sigma0: float, shrink: float, sigma_min: float,
     shrink = float(shrink)
     if not 0.0 < shrink < 1.0:
         raise ValueError(f"shrink must lie in (0, 1); got {shrink!r}")
-    if int(max_retries) != max_retries or max_retries < 0:
-        raise ValueError(f"max_retries must be a non-negative integer; got {max_retries!r}")
+    max_retries = integer(max_retries, "max_retries", low=0)
     return sigma0, shrink, sigma_min, max_retries
 
 

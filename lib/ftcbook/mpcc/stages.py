@@ -24,7 +24,7 @@ from pydrake.solvers import (
     SolverOptions,
 )
 
-from ftcbook.book.checks import no_system_exit
+from ftcbook.book.checks import finite, finite_vector, no_system_exit
 from ftcbook.mpcc.program import MPCC
 from ftcbook.mpcc.result import MPCCResult, MPCCSolveError
 
@@ -130,6 +130,7 @@ class Stages:
         """Validate the tolerances and options and make the solver (``t0``: the run's start)."""
         complementarity_tol = positive(complementarity_tol, "complementarity_tol")
         feasibility_tol = positive(feasibility_tol, "feasibility_tol")
+        t0 = finite(t0, "t0")
         nlp = make_solver(solver)
         opts = solver_options(nlp, user_options, relaxed=relaxed)
         return cls(problem, method, nlp, opts, complementarity_tol, feasibility_tol, t0)
@@ -141,6 +142,7 @@ class Stages:
         Returns the values of ``problem.prog``'s decision variables (the first of ``prog``), or
         None if the solver did not report success, and the status.
         """
+        guess = finite_vector(guess, "guess", prog.num_vars())
         with no_system_exit("the MPCC stage solver"):
             result = self.solver.Solve(prog, guess, self.options)
         text = status(result)

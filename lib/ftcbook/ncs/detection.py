@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from ftcbook.book.checks import finite_vector
+
 
 def cases(det: Mapping[str, Any]) -> dict[tuple[float, str, str], Mapping[str, Any]]:
     """The pipeline's cases keyed ``(sigma, fault, observer)``."""
@@ -28,6 +30,7 @@ def quiet_threshold(case: Mapping[str, Any], thresholds: Any) -> tuple[float, fl
         If every threshold of the sweep raised a false alarm somewhere.
     """
     quiet = np.asarray(case["false_alarm_probability"]) == 0
+    thresholds = finite_vector(thresholds, "thresholds", quiet.size)
     if not quiet.any():
         raise ValueError("no threshold of the sweep is free of false alarms")
     i = int(np.argmax(quiet))

@@ -37,6 +37,8 @@ import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 from scipy.signal import place_poles
 
+from ftcbook.book.checks import finite_array, finite_matrix, integer, nonnegative
+
 TOL = 1e-9
 
 
@@ -90,7 +92,12 @@ def check_system(Phi: ArrayLike, C: ArrayLike, Gamma_d: ArrayLike | None = None,
 def require_observable(Phi: NDArray[np.float64], C: NDArray[np.float64], name: str = "(Phi, C)",
                        tol: float = 1e-9) -> None:
     """Raise ``ValueError`` unless the pair is observable (PBH rank test at every eigenvalue)."""
+    Phi = finite_matrix(Phi, None, "Phi")
     n = Phi.shape[0]
+    if Phi.shape != (n, n):
+        raise ValueError(f"Phi must be square; got shape {Phi.shape}")
+    C = finite_array(C, "C", (None, n), nonempty=False)
+    nonnegative(tol, "tol")
     for lam in np.linalg.eigvals(Phi):
         M = np.vstack([Phi - lam * np.eye(n), C.astype(complex)])
         s = np.linalg.svd(M, compute_uv=False)
@@ -102,6 +109,11 @@ def require_observable(Phi: NDArray[np.float64], C: NDArray[np.float64], name: s
 def effective_output(Phi: NDArray[np.float64], C: NDArray[np.float64], tau: int
                      ) -> NDArray[np.float64]:
     """``G = C Phi^{-tau}``, the output matrix seen by the delay-compensated observer (eq. (6))."""
+    Phi = finite_matrix(Phi, None, "Phi")
+    if Phi.shape[0] != Phi.shape[1]:
+        raise ValueError(f"Phi must be square; got shape {Phi.shape}")
+    C = finite_matrix(C, (None, Phi.shape[0]), "C")
+    tau = integer(tau, "tau", 0)
     return C @ np.linalg.matrix_power(np.linalg.inv(Phi), tau)
 
 
@@ -284,7 +296,7 @@ def lemma2_residuals(Phi: ArrayLike, C: ArrayLike, Gamma_d: ArrayLike, tau: int,
     the module docstring); ``"... (sum, as printed)"`` is the printed sum.
     """
     Phi, C, Gd = check_system(Phi, C, Gamma_d, tau)
-    F, Q = _matrix(F, "F"), np.atleast_2d(np.asarray(Q, dtype=float))
+    F, Q = _matrix(F, "F"), np.atleast_2d(finite_array(Q, "Q"))
     n = Phi.shape[0]
     if F.shape != (n, C.shape[0]) or Q.shape[1] != C.shape[0]:
         raise ValueError(f"F must be ({n}, {C.shape[0]}) and Q must have {C.shape[0]} columns; "

@@ -14,7 +14,7 @@ from collections.abc import Iterable
 import control as ct
 import numpy as np
 
-from ftcbook.book.checks import integer
+from ftcbook.book.checks import instance, integer
 from ftcbook.ncs import model_matching as mm
 from ftcbook.ncs.observer import frequency_gain
 
@@ -24,6 +24,8 @@ def fir_matching_rows(G: ct.StateSpace, orders: Iterable[int] = (0, 1, 2, 4),
     """Per FIR order ``N``: the optimum ``gamma`` of (14) with ``Lambda = I`` from the SDP, the
     largest singular value of the achieved error on ``n_freq`` frequencies, and the largest tap
     of the optimal filter."""
+    instance(G, ct.StateSpace, "G")
+    orders = [integer(N, "orders", 0) for N in orders]
     integer(n_freq, "n_freq", 1)
     rows = []
     for N in orders:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
+from ftcbook.book.checks import integer
 from ftcbook.ncs import eigenstructure as es
 from ftcbook.ncs import observer as no
 
@@ -35,7 +36,7 @@ def lemma2_counterexamples(seed: int = 7, markov_terms: int = 10) -> dict[str, d
     largest of the first ``markov_terms`` Markov parameters of ``G_rd`` (zero iff the residual
     is decoupled).
     """
-    rs = np.random.default_rng(seed)
+    rs = np.random.default_rng(integer(seed, "seed", 0))
     Phi3, Gd3 = expm(0.6 * rs.normal(size=(3, 3))), rs.normal(size=(3, 1))
     C3 = np.eye(3)
     plant = no.make_plant(Phi3, np.zeros((3, 1)), Gd3, rs.normal(size=(3, 2)), C3,

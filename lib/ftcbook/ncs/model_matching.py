@@ -172,8 +172,7 @@ def fir_model_matching(G: ct.StateSpace, Lambda: ArrayLike | ct.StateSpace, orde
     ModelMatchingError
         If the SDP does not solve to optimality.
     """
-    if isinstance(order, bool) or int(order) != order or order < 0:
-        raise ValueError(f"order must be a non-negative integer; got {order!r}")
+    order = integer(order, "order", 0)
     G = _stable_minimal(G, "G_rf")
     p, m = G.noutputs, G.ninputs
     if not isinstance(Lambda, ct.StateSpace):
@@ -265,7 +264,7 @@ def exact_inverse(G: ct.StateSpace, P0: ArrayLike | None = None
     G = minimal(G)
     A, B, C, D = (np.asarray(M, dtype=float) for M in (G.A, G.B, G.C, G.D))
     delays, M = column_delays(G)
-    P0 = M.T if P0 is None else np.atleast_2d(np.asarray(P0, dtype=float))
+    P0 = M.T if P0 is None else np.atleast_2d(finite_array(P0, "P0"))
     if P0.shape != (m, p):
         raise ValueError(f"P0 must be {m} x {p}; got {P0.shape}")
     Dt = P0 @ M

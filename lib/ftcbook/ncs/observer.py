@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.signal import cont2discrete
 
-from ftcbook.book.checks import finite_array, integer, positive
+from ftcbook.book.checks import finite_array, finite_matrix, instance, integer, positive
 from ftcbook.ncs.eigenstructure import check_system
 
 
@@ -43,6 +43,23 @@ class SampledPlant:
     C: NDArray[np.float64]
     D: NDArray[np.float64]
     T: float
+
+    def __post_init__(self) -> None:
+        """Check shapes, finiteness and ``T > 0`` (a plant built directly, not by
+        :func:`make_plant`, is refused clearly too); the fields become float arrays."""
+        Phi = finite_matrix(self.Phi, None, "Phi")
+        n = Phi.shape[0]
+        if Phi.shape != (n, n):
+            raise ValueError(f"Phi must be square; got shape {Phi.shape}")
+        fields = {"Phi": Phi}
+        for name in ("Gamma", "Gamma_d", "Gamma_f"):
+            fields[name] = finite_array(getattr(self, name), name, (n, None), nonempty=False)
+        fields["C"] = finite_matrix(self.C, (None, n), "C")
+        fields["D"] = finite_array(self.D, "D", (fields["C"].shape[0],
+                                                 fields["Gamma_f"].shape[1]), nonempty=False)
+        fields["T"] = positive(self.T, "T")
+        for name, value in fields.items():
+            object.__setattr__(self, name, value)
 
     @property
     def n(self) -> int:
@@ -135,6 +152,7 @@ def error_system(plant: SampledPlant, F: ArrayLike, Q: ArrayLike, tau: int,
     ``residual="paper"`` gives ``r = Q C e + Q D f`` (eq. (9)); ``residual="delayed"`` gives
     ``r_w = Q (w - what)``. Use :func:`g_rd` and :func:`g_rf` for the blocks of eqs. (11), (12).
     """
+    instance(plant, SampledPlant, "plant")
     if residual not in ("paper", "delayed"):
         raise ValueError(f"residual must be 'paper' or 'delayed'; got {residual!r}")
     Phi, C, D = plant.Phi, plant.C, plant.D

@@ -14,7 +14,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftcbook.book.checks import integer, positive
+from ftcbook.book.checks import instance, integer, positive
 from ftcbook.replanning.discrete_tsm import DiscreteTSM
 from ftcbook.replanning.problem import ReplanningProblem
 from ftcbook.replanning.sweeps import SweepResult
@@ -42,6 +42,7 @@ def nlp_optimum(problem: ReplanningProblem, *, dr0: ArrayLike | None = None,
     """
     import casadi as ca
 
+    instance(problem, ReplanningProblem, "problem")
     integer(max_iter, "max_iter", 1)
     positive(tol, "tol")
     t0 = time.perf_counter()

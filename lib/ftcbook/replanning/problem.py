@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import finite_matrix, instance
 from ftcbook.replanning.discrete_tsm import DiscreteTSM
 from ftcbook.replanning.holonomic_robot import HolonomicRobot, input_uncertainty
 
@@ -134,6 +135,7 @@ class ReplanningProblem:
                  tau: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                                     NDArray[np.float64], NDArray[np.float64]]:
         """Backward recursion (5.35) along a rollout: ``λ1, λ2`` ``(N+1, axes)``, and P, Q."""
+        instance(ro, Rollout, "ro")
         h, n = self.tsm.h, self.n
         P, Q = self.tsm.jacobian(ro.eps1, ro.eps2, tau)
         # A linear two-state recursion, run on Python floats: numpy's per-call overhead on
@@ -179,6 +181,12 @@ class ReplanningProblem:
         The thesis's transition is one inner step, so λ2_{ζ+1} is read one inner sample after
         the outer sample k_ζ = ζ·period.
         """
+        instance(ro, Rollout, "ro")
+        return self._stationarity(ro, finite_matrix(lam2, (self.n + 1, self.axes), "lam2"))
+
+    def _stationarity(self, ro: Rollout, lam2: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`thesis_stationarity` unchecked, for :func:`ftcbook.replanning.sweeps.sweep`,
+        whose diverging iterates are non-finite and which reports that itself."""
         k = np.arange(self.n_slow) * self.period
         return 2 * ro.e1[k] - lam2[k + 1] / self.tsm.h
 

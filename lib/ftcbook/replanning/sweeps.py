@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.book.checks import in_interval, instance, integer, positive
 from ftcbook.replanning.problem import ReplanningProblem
 
 
@@ -58,12 +59,12 @@ def sweep(problem: ReplanningProblem, *, update: str = "thesis", relaxation: flo
         If the largest change of an offset is still above ``tol`` after ``max_iter``
         iterations, or the iterates become non-finite: no half-converged Δr is returned.
     """
+    instance(problem, ReplanningProblem, "problem")
     if update not in ("thesis", "gradient"):
         raise ValueError(f"update must be 'thesis' or 'gradient'; got {update!r}")
-    if not 0 < relaxation <= 1:
-        raise ValueError(f"relaxation must be in (0, 1]; got {relaxation!r}")
-    if not tol > 0 or int(max_iter) != max_iter or max_iter < 1:
-        raise ValueError("need tol > 0 and a positive integer max_iter")
+    in_interval(relaxation, "relaxation", 0.0, 1.0, closed=(False, True))
+    positive(tol, "tol")
+    max_iter = integer(max_iter, "max_iter", 1)
     t0 = time.perf_counter()
     dr = (np.zeros((problem.n_slow, problem.axes)) if dr0 is None
           else problem._check_dr(dr0).copy())
@@ -74,7 +75,7 @@ def sweep(problem: ReplanningProblem, *, update: str = "thesis", relaxation: flo
         history.append(float((ro.e1 ** 2).sum()))
         if update == "thesis":
             _, lam2, _, _ = problem.costates(ro, tau)
-            step = -0.5 * relaxation * problem.thesis_stationarity(ro, lam2)
+            step = -0.5 * relaxation * problem._stationarity(ro, lam2)  # checked below
         else:
             step = -0.5 * relaxation * problem.gradient(dr, tau) / problem.period
         residual = float(np.max(np.abs(step)))
@@ -112,6 +113,9 @@ def sweep_quasi_newton(problem: ReplanningProblem, *, dr0: ArrayLike | None = No
     """
     from scipy.optimize import minimize
 
+    instance(problem, ReplanningProblem, "problem")
+    positive(gtol, "gtol")
+    max_iter = integer(max_iter, "max_iter", 1)
     t0 = time.perf_counter()
     x0 = (np.zeros((problem.n_slow, problem.axes)) if dr0 is None
           else problem._check_dr(dr0)).ravel().copy()

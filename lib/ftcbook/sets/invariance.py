@@ -47,7 +47,7 @@ from math import comb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftcbook.book.checks import finite_array
+from ftcbook.book.checks import finite_array, instance, integer
 from ftcbook.sets.zonotope import MAX_FACET_SUBSETS, Zonotope
 
 MAX_S = 100_000
@@ -198,7 +198,7 @@ def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None
     B : array_like, shape (n, p), optional
         Disturbance matrix (``Psi``): the disturbance is ``B d`` with ``d in W``.
     max_s : int
-        Give up (``ValueError``) beyond this many terms.
+        Give up (``ValueError``) beyond this many terms; an integer ``>= 1``.
 
     Returns
     -------
@@ -216,6 +216,7 @@ def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None
     eps = float(eps)
     if not (np.isfinite(eps) and eps > 0):
         raise ValueError(f"eps must be a finite number > 0; got {eps}")
+    max_s = integer(max_s, "max_s", 1)
     A, Wx = _system(A, W, B)
     n = A.shape[0]
     offset = np.linalg.solve(np.eye(n) - A, Wx.center)
@@ -344,5 +345,6 @@ def homothetic_rpi(A: ArrayLike, W: Zonotope, P: Zonotope,
 
 def facet_subsets(Omega: Zonotope) -> int:
     """Number of generator subsets that the facet enumeration of ``Omega`` would visit."""
+    instance(Omega, Zonotope, "Omega")
     Z = Omega.reduce_parallel()
     return comb(Z.n_generators, Z.dim - 1)

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from ftcbook.book.checks import choice, finite, finite_array, positive
+from ftcbook.book.checks import choice, finite, finite_array, finite_vector, instance, positive
 from ftcbook.smc.fixed_time_smc import FixedTimeTSM
 
 IVP_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
@@ -265,14 +265,27 @@ class ExampleRun:
     reference: NDArray[np.float64]
     floored: int
 
+    @staticmethod
+    def _window(t0: float, t1: float) -> tuple[float, float]:
+        """``(t0, t1)`` checked: ``t0`` finite, ``t1`` finite or ``inf``, ``t0 <= t1``."""
+        t0 = finite(t0, "t0")
+        t1 = np.inf if isinstance(t1, (float, np.floating)) and t1 == np.inf else finite(t1, "t1")
+        if t1 < t0:
+            raise ValueError(f"need t0 <= t1; got t0 = {t0}, t1 = {t1}")
+        return t0, t1
+
     def total_variation(self, t0: float = 0.0, t1: float = np.inf) -> float:
         """``sum |u_{k+1} - u_k|`` over samples in ``[t0, t1]``: the chattering measure."""
+        t0, t1 = self._window(t0, t1)
         m = (self.t >= t0) & (self.t <= t1)
         return float(np.abs(np.diff(self.u[m])).sum())
 
     def tracking_error(self, t0: float, t1: float) -> float:
         """Largest ``|x1 - x_d|`` over ``[t0, t1]``."""
+        t0, t1 = self._window(t0, t1)
         m = (self.t >= t0) & (self.t <= t1)
+        if not m.any():
+            raise ValueError(f"no sample lies in [t0, t1] = [{t0}, {t1}]")
         return float(np.abs(self.x[m, 0] - self.reference[m]).max())
 
 
@@ -284,6 +297,12 @@ class Variant:
     use_do: bool = True
     compensate: bool = True
     L: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str):
+            raise TypeError(f"name must be a string; got {type(self.name).__name__}")
+        if self.L is not None:
+            finite_vector(self.L, "L", 2)
 
 
 class _Loop:
@@ -434,6 +453,8 @@ def simulate_example(ex: ThesisExample | None = None, variants: list[Variant] | 
     ``compensate=False`` it applies ``u*`` without dividing by ``Theta_hat``. All variants are
     integrated together, one row each; returns runs keyed by variant name.
     """
+    if ex is not None:
+        instance(ex, ThesisExample, "ex")
     ex = ThesisExample() if ex is None else ex
     if sample_time is None:
         choice(method, IVP_METHODS, "method")
@@ -443,6 +464,8 @@ def simulate_example(ex: ThesisExample | None = None, variants: list[Variant] | 
         positive(sample_time, "sample_time")
     positive(floor, "floor")
     variants = [Variant()] if variants is None else list(variants)
+    for v in variants:
+        instance(v, Variant, "each of variants")
     names = [v.name for v in variants]
     if len(set(names)) != len(names):
         raise ValueError(f"variant names must be distinct; got {names}")

@@ -21,7 +21,7 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftcbook.book.checks import finite_array, positive
+from ftcbook.book.checks import finite, finite_array, finite_matrix, positive
 
 
 class InfeasibleProgramError(RuntimeError):
@@ -63,8 +63,9 @@ def observer_matrix(P: ArrayLike, L: ArrayLike, A: ArrayLike, E: ArrayLike, C: A
                     c: float) -> NDArray[np.float64]:
     """The matrix ``M`` of eq. (4.22) (not symmetrised) with ``c = (d_f^2 + d_u^2 d_g^2)/2``."""
     A, E, C = _data(A, E, C)
-    P = np.asarray(P, dtype=float)
-    L = np.asarray(L, dtype=float).reshape(A.shape[0], -1)
+    P = finite_matrix(P, (A.shape[0], A.shape[0]), "P")
+    L = finite_array(L, "L").reshape(A.shape[0], -1)
+    c = finite(c, "c")
     n = A.shape[0]
     return P @ L @ C - P @ A - 0.5 * P.T @ P - c * np.eye(n) - 0.5 * P @ E @ E.T @ P
 
@@ -92,6 +93,9 @@ def verify(P: ArrayLike, E: ArrayLike, C: ArrayLike, *, L: ArrayLike | None = No
     if P.shape != (n, n):
         raise ValueError(f"P must be square; got shape {P.shape}")
     _data(P, E, C)
+    if L is not None:
+        finite_array(L, "L")
+    finite(c, "c")
     E = np.asarray(E, dtype=float).reshape(n, -1)
     C = np.asarray(C, dtype=float)
     out = {"min_eig_P": float(np.linalg.eigvalsh(0.5 * (P + P.T)).min()),
