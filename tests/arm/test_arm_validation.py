@@ -24,7 +24,7 @@ from ftcbook.arm.parameters import (
     irb120_point_mass,
     rot_x,
 )
-from ftcbook.book.probes import bad_calls, probe
+from ftcbook.book.probes import bad_calls, marked, probe
 
 ARM = irb120_point_mass()
 Q = np.array([0.1, 0.3, -0.4])
@@ -134,10 +134,6 @@ GAPS = {  # probe -> why it is still accepted: argued not to be a defect (issue 
 }
 
 
-def _param(label: str, call) -> object:
-    marks = [pytest.mark.xfail(strict=True, reason=GAPS[label])] if label in GAPS else []
-    return pytest.param(label, call, marks=marks, id=label)
-
 
 @pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
                          ids=[fn.__qualname__ for fn, _, _ in CASES])
@@ -146,7 +142,7 @@ def test_the_good_calls_work(fn, good):
     assert probe(lambda: fn(**good)) == "accepted"
 
 
-@pytest.mark.parametrize(("label", "call"), [_param(*p) for p in PROBES])
+@pytest.mark.parametrize(("label", "call"), marked(PROBES, GAPS))
 def test_bad_input_is_refused_clearly(label, call):
     assert probe(call) == "clear"
 

@@ -130,3 +130,13 @@ def test_instance_names_the_expected_type():
         checks.instance([], dict, "plant")
     with pytest.raises(TypeError, match="x must be a int or float; got str"):
         checks.instance("a", (int, float), "x")
+
+
+def test_marked_turns_recorded_gaps_into_strict_xfails():
+    calls = [("a", lambda: 1), ("b", lambda: 2)]
+    params = probes.marked(calls, {"b": "argued"})
+    assert [p.id for p in params] == ["a", "b"] and not params[0].marks
+    (mark,) = params[1].marks
+    assert mark.name == "xfail" and mark.kwargs == {"strict": True, "reason": "argued"}
+    with pytest.raises(ValueError, match=r"gaps name no probe: \['c'\]"):
+        probes.marked(calls, {"c": "stale"})

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ftcbook.book.checks import SolverExit
-from ftcbook.book.probes import bad_calls, probe
+from ftcbook.book.probes import bad_calls, marked, probe
 from ftcbook.fdi import example as ex
 from ftcbook.fdi.design import paper_design
 from ftcbook.governor import (
@@ -189,12 +189,6 @@ GAPS: dict[str, str] = {}
 """Probes the library still fails (issue 15), as strict xfails: none are left."""
 
 
-def _marked(label, call):
-    if label in GAPS:
-        return pytest.param(label, call, id=label,
-                            marks=pytest.mark.xfail(strict=True, reason=GAPS[label]))
-    return pytest.param(label, call, id=label)
-
 
 @pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
                          ids=[fn.__qualname__ for fn, _, _ in CASES])
@@ -203,7 +197,7 @@ def test_the_good_calls_work(fn, good):
     assert probe(lambda: fn(**good)) == "accepted"
 
 
-@pytest.mark.parametrize(("label", "call"), [_marked(label, call) for label, call in PROBES])
+@pytest.mark.parametrize(("label", "call"), marked(PROBES, GAPS))
 def test_bad_input_is_refused_clearly(label, call):
     assert probe(call) == "clear"
 

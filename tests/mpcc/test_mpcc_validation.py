@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 
-from ftcbook.book.probes import bad_calls, probe
+from ftcbook.book.probes import bad_calls, marked, probe
 from ftcbook.mpcc.penalty import penalty_program, solve_penalty
 from ftcbook.mpcc.polish import polish_point, polish_program
 from ftcbook.mpcc.program import MPCC
@@ -78,12 +78,6 @@ GAPS: dict[str, str] = {}
 """Probes the library still fails (issue 15), as strict xfails: none are left."""
 
 
-def _marked(label, call):
-    if label in GAPS:
-        return pytest.param(label, call, id=label,
-                            marks=pytest.mark.xfail(strict=True, reason=GAPS[label]))
-    return pytest.param(label, call, id=label)
-
 
 @pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
                          ids=[fn.__qualname__ for fn, _, _ in CASES])
@@ -92,7 +86,7 @@ def test_the_good_calls_work(fn, good):
     assert probe(lambda: fn(**good)) == "accepted"
 
 
-@pytest.mark.parametrize(("label", "call"), [_marked(label, call) for label, call in PROBES])
+@pytest.mark.parametrize(("label", "call"), marked(PROBES, GAPS))
 def test_bad_input_is_refused_clearly(label, call):
     assert probe(call) == "clear"
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftcbook.book.probes import bad_calls, probe
+from ftcbook.book.probes import bad_calls, marked, probe
 from ftcbook.sets import invariance as inv
 from ftcbook.sets.zonotope import Zonotope
 
@@ -57,10 +57,6 @@ PROBES = [p for fn, good, kinds in CASES for p in bad_calls(fn, good, kinds)]
 GAPS: dict[str, str] = {}  # probe -> why it is not refused clearly yet (issue 15): none left
 
 
-def _param(label: str, call) -> object:
-    marks = [pytest.mark.xfail(strict=True, reason=GAPS[label])] if label in GAPS else []
-    return pytest.param(label, call, marks=marks, id=label)
-
 
 @pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
                          ids=[fn.__qualname__ for fn, _, _ in CASES])
@@ -69,7 +65,7 @@ def test_the_good_calls_work(fn, good):
     assert probe(lambda: fn(**good)) == "accepted"
 
 
-@pytest.mark.parametrize(("label", "call"), [_param(*p) for p in PROBES])
+@pytest.mark.parametrize(("label", "call"), marked(PROBES, GAPS))
 def test_bad_input_is_refused_clearly(label, call):
     assert probe(call) == "clear"
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftcbook.book.probes import bad_calls, probe
+from ftcbook.book.probes import bad_calls, marked, probe
 from ftcbook.smc import fault_matrix as fm
 from ftcbook.smc import lyapunov_sdp as ls
 from ftcbook.smc.fixed_time_smc import FixedTimeTSM, polyakov_bound
@@ -99,10 +99,6 @@ GAPS = {  # probe -> why it is still accepted: argued not to be a defect (issue 
 }
 
 
-def _param(label: str, call) -> object:
-    marks = [pytest.mark.xfail(strict=True, reason=GAPS[label])] if label in GAPS else []
-    return pytest.param(label, call, marks=marks, id=label)
-
 
 @pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
                          ids=[f"{fn.__qualname__}-{i}" for i, (fn, _, _) in enumerate(CASES)])
@@ -111,7 +107,7 @@ def test_the_good_calls_work(fn, good):
     assert probe(lambda: fn(**good)) == "accepted"
 
 
-@pytest.mark.parametrize(("label", "call"), [_param(*p) for p in PROBES])
+@pytest.mark.parametrize(("label", "call"), marked(PROBES, GAPS))
 def test_bad_input_is_refused_clearly(label, call):
     assert probe(call) == "clear"
 

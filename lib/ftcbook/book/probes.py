@@ -87,3 +87,24 @@ def bad_calls(fn: Callable[..., object], good: dict[str, object],
             out.append((f"{getattr(fn, '__qualname__', fn)}({arg}={label})",
                         lambda kwargs=kwargs: fn(**kwargs)))
     return out
+
+
+def marked(probes: list[tuple[str, Callable[[], object]]], gaps: dict[str, str]) -> list:
+    """The probes as ``pytest.param``s, those named in ``gaps`` (label -> reason) marked as
+    strict xfails with their reason, so a recorded gap is visible and a closed one turns red.
+
+    Raises
+    ------
+    ValueError
+        If ``gaps`` names a label that is not a probe (a stale entry would hide nothing).
+    """
+    import pytest
+
+    labels = {label for label, _ in probes}
+    stale = sorted(set(gaps) - labels)
+    if stale:
+        raise ValueError(f"gaps name no probe: {stale}")
+    return [pytest.param(label, call, id=label,
+                         marks=[pytest.mark.xfail(strict=True, reason=gaps[label])]
+                         if label in gaps else [])
+            for label, call in probes]
