@@ -24,7 +24,7 @@ from ftcbook.arm.parameters import (
     irb120_point_mass,
     rot_x,
 )
-from ftcbook.book.probes import bad_calls, marked, probe
+from ftcbook.book.probes import bad_calls, validation_tests
 
 ARM = irb120_point_mass()
 Q = np.array([0.1, 0.3, -0.4])
@@ -135,16 +135,7 @@ GAPS = {  # probe -> why it is still accepted: argued not to be a defect (issue 
 
 
 
-@pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
-                         ids=[fn.__qualname__ for fn, _, _ in CASES])
-def test_the_good_calls_work(fn, good):
-    """Each probe starts from a call that succeeds, so a refusal is due to the bad argument."""
-    assert probe(lambda: fn(**good)) == "accepted"
-
-
-@pytest.mark.parametrize(("label", "call"), marked(PROBES, GAPS))
-def test_bad_input_is_refused_clearly(label, call):
-    assert probe(call) == "clear"
+test_the_good_calls_work, test_bad_input_is_refused_clearly = validation_tests(CASES, PROBES, GAPS)
 
 
 def test_every_recorded_gap_is_a_probe():

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftcbook.book.probes import bad_calls, probe
+from ftcbook.book.probes import bad_calls, validation_tests
 from ftcbook.control import linear_design as ld
 from ftcbook.control.signed_power import odd_ratio, signed_power
 
@@ -32,16 +32,7 @@ CASES = [
 PROBES = [p for fn, good, kinds in CASES for p in bad_calls(fn, good, kinds)]
 
 
-@pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
-                         ids=[fn.__qualname__ for fn, _, _ in CASES])
-def test_the_good_calls_work(fn, good):
-    """Each probe starts from a call that succeeds, so a refusal is due to the bad argument."""
-    assert probe(lambda: fn(**good)) == "accepted"
-
-
-@pytest.mark.parametrize(("label", "call"), PROBES, ids=[label for label, _ in PROBES])
-def test_bad_input_is_refused_clearly(label, call):
-    assert probe(call) == "clear"
+test_the_good_calls_work, test_bad_input_is_refused_clearly = validation_tests(CASES, PROBES)
 
 
 @pytest.mark.parametrize("poles", [[np.nan, -2.0], [np.inf, -2.0], [-1.0 + np.nan * 1j, -2.0]])

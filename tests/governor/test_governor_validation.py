@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ftcbook.book.checks import SolverExit
-from ftcbook.book.probes import bad_calls, marked, probe
+from ftcbook.book.probes import bad_calls, validation_tests
 from ftcbook.fdi import example as ex
 from ftcbook.fdi.design import paper_design
 from ftcbook.governor import (
@@ -190,16 +190,7 @@ GAPS: dict[str, str] = {}
 
 
 
-@pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
-                         ids=[fn.__qualname__ for fn, _, _ in CASES])
-def test_the_good_calls_work(fn, good):
-    """Each probe starts from a call that succeeds, so a refusal is due to the bad argument."""
-    assert probe(lambda: fn(**good)) == "accepted"
-
-
-@pytest.mark.parametrize(("label", "call"), marked(PROBES, GAPS))
-def test_bad_input_is_refused_clearly(label, call):
-    assert probe(call) == "clear"
+test_the_good_calls_work, test_bad_input_is_refused_clearly = validation_tests(CASES, PROBES, GAPS)
 
 
 @pytest.mark.parametrize("name", ["R", "Q", "u_bound", "x_bound", "margin", "mpcc_tol"])

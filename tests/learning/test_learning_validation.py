@@ -8,10 +8,9 @@ library or a named ``ftcbook`` error.
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from ftcbook.arm.parameters import irb120_point_mass
-from ftcbook.book.probes import bad_calls, marked, probe
+from ftcbook.book.probes import bad_calls, validation_tests
 from ftcbook.learning import feedback_error_learning as fel
 from ftcbook.learning import yardsticks as ys
 from ftcbook.learning.cmac import CMAC
@@ -72,16 +71,7 @@ GAPS: dict[str, str] = {}  # probe -> why it is not refused clearly yet (issue 1
 
 
 
-@pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
-                         ids=[fn.__qualname__ for fn, _, _ in CASES])
-def test_the_good_calls_work(fn, good):
-    """Each probe starts from a call that succeeds, so a refusal is due to the bad argument."""
-    assert probe(lambda: fn(**good)) == "accepted"
-
-
-@pytest.mark.parametrize(("label", "call"), marked(PROBES, GAPS))
-def test_bad_input_is_refused_clearly(label, call):
-    assert probe(call) == "clear"
+test_the_good_calls_work, test_bad_input_is_refused_clearly = validation_tests(CASES, PROBES, GAPS)
 
 
 def test_every_recorded_gap_is_a_probe():

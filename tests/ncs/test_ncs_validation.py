@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from ftcbook.book.probes import bad_calls, marked, probe
+from ftcbook.book.probes import bad_calls, validation_tests
 from ftcbook.ncs import detection, isolation, lemma2_gaps
 from ftcbook.ncs import eigenstructure as es
 from ftcbook.ncs import example as nex
@@ -113,16 +113,7 @@ GAPS: dict[str, str] = {}  # probe -> why it is not refused clearly yet (issue 1
 
 
 
-@pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
-                         ids=[fn.__qualname__ for fn, _, _ in CASES])
-def test_the_good_calls_work(fn, good):
-    """Each probe starts from a call that succeeds, so a refusal is due to the bad argument."""
-    assert probe(lambda: fn(**good)) == "accepted"
-
-
-@pytest.mark.parametrize(("label", "call"), marked(PROBES, GAPS))
-def test_bad_input_is_refused_clearly(label, call):
-    assert probe(call) == "clear"
+test_the_good_calls_work, test_bad_input_is_refused_clearly = validation_tests(CASES, PROBES, GAPS)
 
 
 def test_every_recorded_gap_is_a_probe():

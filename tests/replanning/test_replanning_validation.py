@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftcbook.book.probes import bad_calls, marked, probe
+from ftcbook.book.probes import bad_calls, validation_tests
 from ftcbook.replanning import discrete_tsm as dt
 from ftcbook.replanning import holonomic_robot as hr
 from ftcbook.replanning import sweeps
@@ -90,17 +90,10 @@ GAPS: dict[str, str] = {}  # probe -> why it is not refused clearly yet (issue 1
 
 
 
-@pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES[:-1]],
-                         ids=[fn.__qualname__ for fn, _, _ in CASES[:-1]])
-def test_the_good_calls_work(fn, good):
-    """Each probe starts from a call that succeeds, so a refusal is due to the bad argument
-    (the receding-horizon run, a minute long, is exercised by the chapter's own tests)."""
-    assert probe(lambda: fn(**good)) == "accepted"
-
-
-@pytest.mark.parametrize(("label", "call"), marked(PROBES, GAPS))
-def test_bad_input_is_refused_clearly(label, call):
-    assert probe(call) == "clear"
+# the good calls leave out the last case (the receding-horizon run, a minute long, is
+# exercised by the chapter's own tests)
+test_the_good_calls_work, test_bad_input_is_refused_clearly = validation_tests(
+    CASES[:-1], PROBES, GAPS)
 
 
 def test_every_recorded_gap_is_a_probe():

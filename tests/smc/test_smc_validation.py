@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftcbook.book.probes import bad_calls, marked, probe
+from ftcbook.book.probes import bad_calls, validation_tests
 from ftcbook.smc import fault_matrix as fm
 from ftcbook.smc import lyapunov_sdp as ls
 from ftcbook.smc.fixed_time_smc import FixedTimeTSM, polyakov_bound
@@ -100,16 +100,7 @@ GAPS = {  # probe -> why it is still accepted: argued not to be a defect (issue 
 
 
 
-@pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in CASES],
-                         ids=[f"{fn.__qualname__}-{i}" for i, (fn, _, _) in enumerate(CASES)])
-def test_the_good_calls_work(fn, good):
-    """Each probe starts from a call that succeeds, so a refusal is due to the bad argument."""
-    assert probe(lambda: fn(**good)) == "accepted"
-
-
-@pytest.mark.parametrize(("label", "call"), marked(PROBES, GAPS))
-def test_bad_input_is_refused_clearly(label, call):
-    assert probe(call) == "clear"
+test_the_good_calls_work, test_bad_input_is_refused_clearly = validation_tests(CASES, PROBES, GAPS)
 
 
 def test_every_recorded_gap_is_a_probe():

@@ -108,3 +108,25 @@ def marked(probes: list[tuple[str, Callable[[], object]]], gaps: dict[str, str])
                          marks=[pytest.mark.xfail(strict=True, reason=gaps[label])]
                          if label in gaps else [])
             for label, call in probes]
+
+
+def validation_tests(cases: list[tuple[Callable[..., object], dict, dict]],
+                     probes: list[tuple[str, Callable[[], object]]],
+                     gaps: dict[str, str] | None = None) -> tuple[Callable, Callable]:
+    """The two tests every validation file runs on its table ``cases`` of
+    ``(callable, good kwargs, kinds)``: each good call succeeds (so a refusal is due to the bad
+    argument), and each probe is refused clearly (gaps as strict xfails, :func:`marked`).
+    Bind them to ``test_*`` names at module level for pytest to collect."""
+    import pytest
+
+    @pytest.mark.parametrize(("fn", "good"), [(fn, good) for fn, good, _ in cases],
+                             ids=[f"{getattr(fn, '__qualname__', fn)}-{i}"
+                                  for i, (fn, _, _) in enumerate(cases)])
+    def test_the_good_calls_work(fn: Callable[..., object], good: dict) -> None:
+        assert probe(lambda: fn(**good)) == "accepted"
+
+    @pytest.mark.parametrize(("label", "call"), marked(probes, gaps or {}))
+    def test_bad_input_is_refused_clearly(label: str, call: Callable[[], object]) -> None:
+        assert probe(call) == "clear"
+
+    return test_the_good_calls_work, test_bad_input_is_refused_clearly
