@@ -179,14 +179,17 @@ def test_penalty_reaches_known_optimum(name):
     assert result.penalty >= 1.0 and np.isnan(result.sigma)
 
 
-def test_penalty_scholtes3_stalls_at_the_c_stationary_origin():
+def test_penalty_scholtes3_origin_is_polished_to_the_optimum():
     # The symmetric start keeps the penalised iterates on x1 = x2, where they sit at the saddle
     # x1 = x2 = 1 / rho; the limit (0, 0) is C-stationary (multipliers -1, -1), not M-stationary,
-    # objective 1 instead of 0.5. The point is MPCC-feasible, so it is returned, not raised.
+    # objective 1. The penalty promises S-stationarity, so the certification polishes it on the
+    # branch a multiplier points to and returns the S-stationary optimum (objective 0.5).
     result = solve_penalty(scholtes3(), [1e-4, 1e-4])
-    assert result.objective == pytest.approx(1.0, abs=OBJ_TOL)
-    np.testing.assert_allclose(result.x, [0.0, 0.0], atol=1e-6)
+    assert result.polished and result.stationarity.kind == "S"
+    assert result.statuses[-1].startswith("polish: kSolutionFound")
+    assert result.objective == pytest.approx(0.5, abs=OBJ_TOL)
     assert result.complementarity_residual < COMP_TOL
+    assert sorted(np.round(result.x, 6)) == [0.0, 1.0]
 
 
 def test_snopt_lcc_kth3_stays_at_local_minimiser():

@@ -18,7 +18,9 @@ from ftcbook.mpcc.polish import polish_point, polish_program
 from ftcbook.mpcc.program import MPCC
 from ftcbook.mpcc.scholtes import scholtes_program, solve_scholtes
 from ftcbook.mpcc.snopt_lcc import solve_snopt_lcc
+from ftcbook.mpcc.solve import solve_mpcc
 from ftcbook.mpcc.stages import Stages, make_solver, positive
+from ftcbook.mpcc.stationarity import classify
 
 
 def jr1() -> MPCC:
@@ -71,6 +73,15 @@ CASES = [
     (STAGES.finish, {"x": RESULT.x, "sigma": 0.0, "penalty": 0.0, "parameter": 0.0},
      {"x": "array"}),
     (RESULT.value, {"v": Z}, {"v": "values-empty"}),
+    (classify, {"problem": MP, "x": RESULT.x, "tol": 1e-6, "max_biactive_enumeration": 8,
+                "active_tol": 1e-6},
+     {"x": "array", "tol": "positive", "max_biactive_enumeration": "index",
+      "active_tol": "positive"}),
+    (solve_scholtes, {"problem": MP, "x0": X0, "time_limit": 10.0}, {"time_limit": "positive"}),
+    (solve_penalty, {"problem": MP, "x0": X0, "time_limit": 10.0}, {"time_limit": "positive"}),
+    (solve_snopt_lcc, {"problem": MP, "x0": X0, "time_limit": 10.0}, {"time_limit": "positive"}),
+    (solve_mpcc, {"problem": MP, "x0": X0, "method": "default", "time_limit": 10.0},
+     {"x0": "array", "method": "name", "time_limit": "positive"}),
 ]
 PROBES = [p for fn, good, kinds in CASES for p in bad_calls(fn, good, kinds)]
 

@@ -18,9 +18,15 @@ import re
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydrake.solvers import MathematicalProgram
-from pydrake.symbolic import Evaluate, Expression, Variable
+from pydrake.symbolic import (
+    DecomposeAffineExpressions,
+    Evaluate,
+    Expression,
+    Polynomial,
+    Variable,
+)
 
-__all__ = ["MPCC"]
+__all__ = ["MPCC", "add_pair_bounds"]
 
 
 _NON_FINITE = re.compile(r"(?<![\w.])(nan|inf)(?![\w.])", re.IGNORECASE)
@@ -54,6 +60,7 @@ class MPCC:
         self._G: list[Expression] = []
         self._H: list[Expression] = []
         self._names: list[str] = []
+        self._jacobian_cache: tuple[int, tuple] | None = None
 
     # -- building ---------------------------------------------------------------------------
 
@@ -152,6 +159,47 @@ class MPCC:
         H = Evaluate(np.array(self._H, dtype=object).reshape(-1, 1), env).ravel()
         return G, H
 
+    def pair_jacobians(self, x: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The Jacobians ``(dG/dx, dH/dx)`` at ``x``, each of shape ``(num_pairs, num_vars)``.
+
+        Affine members (the usual case) are decomposed once, by Drake's
+        ``DecomposeAffineExpressions``, into a constant matrix; the others keep a symbolic
+        gradient that is evaluated at ``x``. The decomposition is cached until a pair is added.
+        """
+        xv = self.check_x(x)
+        affine_rows, affine_A, other = self._jacobian_structure()
+        J = np.zeros((2 * len(self._G), xv.size))
+        J[affine_rows] = affine_A
+        if other:
+            env = dict(zip(self.prog.decision_variables(), xv, strict=True))
+            for row, cols, grad in other:
+                J[row, cols] = Evaluate(grad, env).ravel()
+        return J[: len(self._G)], J[len(self._G):]
+
+    def _jacobian_structure(self) -> tuple:
+        """Rows of the affine members with their constant Jacobian, and the symbolic gradients
+        of the others, for the stacked members ``(G, H)``."""
+        if self._jacobian_cache is not None and self._jacobian_cache[0] == len(self._G):
+            return self._jacobian_cache[1]
+        index = self._index()
+        members = self._G + self._H
+        affine = [k for k, e in enumerate(members)
+                  if e.is_polynomial() and Polynomial(e).TotalDegree() <= 1]
+        A = np.zeros((len(affine), self.prog.num_vars()))
+        if affine:
+            M, _, variables = DecomposeAffineExpressions(np.array([members[k] for k in affine]))
+            A[:, [index[v.get_id()] for v in variables]] = M
+        linear = set(affine)
+        other = []
+        for k, e in enumerate(members):
+            if k not in linear:
+                variables = list(e.GetVariables())
+                grad = np.array([e.Differentiate(v) for v in variables], dtype=object)
+                other.append((k, [index[v.get_id()] for v in variables], grad.reshape(-1, 1)))
+        structure = (np.array(affine, dtype=int), A, other)
+        self._jacobian_cache = (len(self._G), structure)
+        return structure
+
     def complementarity_residual(self, x: ArrayLike) -> float:
         """``max_i |min(G_i(x), H_i(x))|`` (0 when there are no pairs)."""
         if not self._G:
@@ -184,3 +232,10 @@ class MPCC:
     def _require_pairs(self) -> None:
         if not self._G:
             raise ValueError("the MPCC has no complementarity pairs; solve prog as a plain NLP")
+
+
+def add_pair_bounds(prog: MathematicalProgram, problem: MPCC) -> None:
+    """Add ``G_i >= 0`` and ``H_i >= 0`` of every pair of ``problem`` to ``prog``."""
+    for g, h, name in problem.pairs:
+        prog.AddConstraint(g >= 0).evaluator().set_description(f"{name}.G>=0")
+        prog.AddConstraint(h >= 0).evaluator().set_description(f"{name}.H>=0")

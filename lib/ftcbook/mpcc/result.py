@@ -10,6 +10,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydrake.symbolic import Variable
 
+from ftcbook.mpcc.stationarity import Stationarity
+
 __all__ = ["MPCCResult", "MPCCSolveError"]
 
 
@@ -19,7 +21,7 @@ class MPCCSolveError(RuntimeError):
     Attributes
     ----------
     method : str
-        ``"scholtes"``, ``"penalty"`` or ``"snopt_lcc"``.
+        ``"scholtes"``, ``"penalty"``, ``"snopt_lcc"`` or ``"default"``.
     stage : int
         Index of the failing NLP solve (0 for the first).
     status : str
@@ -67,9 +69,15 @@ class MPCCResult:
         Seconds spent, model building included.
     method : str
         ``"scholtes"``, ``"penalty"`` or ``"snopt_lcc"``.
+    stationarity : Stationarity
+        The point's certificate (:func:`~ftcbook.mpcc.stationarity.classify`): at least the
+        method's promised level (:data:`~ftcbook.mpcc.certify.PROMISES`).
     polished : bool
-        Whether the point comes from the active-set polish (:mod:`ftcbook.mpcc.polish`) of
-        :func:`~ftcbook.mpcc.scholtes.solve_scholtes`.
+        Whether the point comes from an active-set polish (:mod:`ftcbook.mpcc.polish`): the
+        one of :func:`~ftcbook.mpcc.scholtes.solve_scholtes` or the certification's.
+    stage : int
+        Index in :attr:`statuses` of the solve that produced ``x`` (an earlier stage's when a
+        later one failed and the last accepted point was kept).
     """
 
     x: NDArray[np.float64]
@@ -82,8 +90,10 @@ class MPCCResult:
     statuses: tuple[str, ...]
     wall_time: float
     method: str
+    stationarity: Stationarity
     _index: dict[int, int] = field(repr=False, compare=False)
     polished: bool = False
+    stage: int = -1
 
     def value(self, v: Variable | ArrayLike) -> float | NDArray[np.float64]:
         """Value of a decision variable (or an array of them) of ``problem.prog`` at ``x``.

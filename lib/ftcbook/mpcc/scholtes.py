@@ -20,8 +20,8 @@ from pydrake.solvers import MathematicalProgram, SolverOptions
 from ftcbook.book.checks import integer
 from ftcbook.mpcc.polish import polish_point
 from ftcbook.mpcc.program import MPCC
-from ftcbook.mpcc.result import MPCCResult
-from ftcbook.mpcc.stages import Stages, add_pair_bounds, positive
+from ftcbook.mpcc.result import MPCCResult, MPCCSolveError
+from ftcbook.mpcc.stages import DEFAULT_TIME_LIMIT, Stages, add_pair_bounds, positive
 
 __all__ = ["scholtes_program", "solve_scholtes"]
 
@@ -40,7 +40,8 @@ def solve_scholtes(problem: MPCC, x0: ArrayLike, sigma0: float = 1.0, shrink: fl
                    sigma_min: float = 1e-9, solver: str = "ipopt", *,
                    complementarity_tol: float = 1e-6, feasibility_tol: float = 1e-6,
                    max_retries: int = 2, polish: bool = True,
-                   solver_options: SolverOptions | None = None) -> MPCCResult:
+                   solver_options: SolverOptions | None = None,
+                   time_limit: float | None = DEFAULT_TIME_LIMIT) -> MPCCResult:
     """Scholtes' relaxation with sigma-continuation, and an active-set polish.
 
     Solves ``min f(x)`` s.t. the smooth constraints, ``G >= 0``, ``H >= 0``, ``G_i H_i <= sigma``
@@ -71,30 +72,39 @@ def solve_scholtes(problem: MPCC, x0: ArrayLike, sigma0: float = 1.0, shrink: fl
     solver_options : SolverOptions, optional
         Passed to every solve, over our defaults (IPOPT ``bound_relax_factor = 0``; SNOPT
         ``Major feasibility tolerance = 1e-9``).
+    time_limit : float or None
+        Wall-clock seconds for the whole run (each NLP gets the remainder as its own limit);
+        None for no limit.
 
     Returns
     -------
     MPCCResult
+        Certified at least C-stationary (S-stationary without biactive pairs), see
+        :mod:`~ftcbook.mpcc.certify`. If a later stage fails for good, the last successful
+        stage's point is polished and returned (or the last stage that met both tolerances).
 
     Raises
     ------
     ValueError
         On bad arguments or a problem without pairs.
     MPCCSolveError
-        If the first stage fails, a later stage fails ``max_retries + 1`` times in a row, or
-        the final point fails the acceptance tests.
+        If the first stage fails; if a later stage fails ``max_retries + 1`` times in a row and
+        neither the last successful point, nor its polish, nor an earlier stage meets the
+        tolerances; if the final point fails the acceptance tests or its certificate
+        (``"not stationary (<kind>)"``); or ``"time limit"`` when ``time_limit`` is spent.
     """
     t0 = time.perf_counter()
     problem._require_pairs()
     x = problem.check_x(x0, "x0")
     schedule = _schedule(sigma0, shrink, sigma_min, max_retries)
     stages = Stages.start(problem, "scholtes", solver, solver_options, complementarity_tol,
-                          feasibility_tol, t0)
-    x, sigma = _continuation(stages, x, *schedule)
+                          feasibility_tol, t0, time_limit=time_limit)
+    x, sigma, failure = _continuation(stages, x, *schedule)
     polished = False
     if polish and problem.complementarity_residual(x) > stages.complementarity_tol:
         x, polished = polish_point(stages, x)
-    return stages.finish(x, sigma=sigma, penalty=math.nan, parameter=sigma, polished=polished)
+    return stages.finish(x, sigma=sigma, penalty=math.nan, parameter=sigma, polished=polished,
+                         failure=failure)
 
 
 def _schedule(sigma0: float, shrink: float, sigma_min: float,
@@ -112,8 +122,10 @@ def _schedule(sigma0: float, shrink: float, sigma_min: float,
 
 
 def _continuation(stages: Stages, x: NDArray[np.float64], sigma0: float, shrink: float,
-                  sigma_min: float, max_retries: int) -> tuple[NDArray[np.float64], float]:
-    """The relaxed NLPs for a shrinking sigma; returns the last point and its sigma.
+                  sigma_min: float, max_retries: int
+                  ) -> tuple[NDArray[np.float64], float, MPCCSolveError | None]:
+    """The relaxed NLPs for a shrinking sigma; returns the last successful point, its sigma
+    and, if the schedule ended on a failed stage, that stage's error.
 
     Stops early at a stage whose solution has complementarity residual at most
     ``complementarity_tol`` while every product constraint is inactive (``G_i H_i <= sigma / 2``):
@@ -122,17 +134,20 @@ def _continuation(stages: Stages, x: NDArray[np.float64], sigma0: float, shrink:
     Otherwise the schedule runs to ``sigma_min``, whose solution must pass the acceptance tests
     (at an active product the objective error is ``O(sigma)``). If a stage after the first
     fails, sigma is moved back halfway (geometrically) towards the last successful value, at
-    most ``max_retries`` times in a row.
+    most ``max_retries`` times in a row; after that the last successful point is returned with
+    the error (the first stage's failure is raised).
     """
     problem = stages.problem
     sigma, last_good, retries = sigma0, math.nan, 0
     while True:
-        xs, status = stages.solve(scholtes_program(problem, sigma), x)
+        xs, status = stages.solve(scholtes_program(problem, sigma), x, sigma=sigma)
         if xs is None:
-            if math.isnan(last_good) or retries >= max_retries:
-                raise stages.fail(status, sigma, "the relaxed NLP was not solved"
-                                  + ("" if math.isnan(last_good) else
-                                     f" after {retries} retries with a larger sigma"))
+            if math.isnan(last_good):
+                raise stages.fail(status, sigma, "the relaxed NLP was not solved")
+            if retries >= max_retries:
+                return x, last_good, stages.fail(
+                    status, sigma, f"the relaxed NLP was not solved after {retries} retries "
+                    "with a larger sigma")
             retries += 1
             sigma = math.sqrt(last_good * sigma)
             continue
@@ -140,7 +155,7 @@ def _continuation(stages: Stages, x: NDArray[np.float64], sigma0: float, shrink:
         G, H = problem.evaluate_pairs(x)
         feasible = float(np.max(np.abs(np.minimum(G, H)))) <= stages.complementarity_tol
         if sigma <= sigma_min or (feasible and float(np.max(G * H)) <= 0.5 * sigma):
-            return x, sigma
+            return x, sigma, None
         sigma *= shrink
         if sigma <= sigma_min * (1.0 + 1e-6):        # no extra stage for a rounding residue
             sigma = sigma_min

@@ -18,7 +18,7 @@ from pydrake.solvers import MathematicalProgram, SolverOptions
 
 from ftcbook.mpcc.program import MPCC
 from ftcbook.mpcc.result import MPCCResult
-from ftcbook.mpcc.stages import Stages
+from ftcbook.mpcc.stages import DEFAULT_TIME_LIMIT, Stages
 
 __all__ = ["build_lcc_program", "solve_snopt_lcc"]
 
@@ -51,14 +51,18 @@ def build_lcc_program(problem: MPCC) -> tuple[MathematicalProgram, NDArray[np.ob
 
 def solve_snopt_lcc(problem: MPCC, x0: ArrayLike, *, complementarity_tol: float = 1e-6,
                     feasibility_tol: float = 1e-6,
-                    solver_options: SolverOptions | None = None) -> MPCCResult:
+                    solver_options: SolverOptions | None = None,
+                    time_limit: float | None = DEFAULT_TIME_LIMIT) -> MPCCResult:
     """One SNOPT solve of the exact MPCC, via Drake's ``LinearComplementarityConstraint``.
 
     The complementarity is not relaxed (see :func:`build_lcc_program`), so SNOPT faces the
     MFCQ-free problem directly: its SQP with elastic mode often copes, but it may stop with
     "nonlinear infeasibilities minimized" (SNOPT info 13) at a feasible point or wander to a
     non-optimal corner. The slacks start at ``G(x0)``, ``H(x0)``. The default tolerance is
-    SNOPT's own feasibility tolerance (1e-6).
+    SNOPT's own feasibility tolerance (1e-6). ``time_limit`` (seconds, None: none) goes to
+    SNOPT as its ``Time limit``. The answer is certified S-stationary
+    (:mod:`~ftcbook.mpcc.certify`): a point that is not is polished by the branch NLP under
+    SNOPT, and refused (``"not stationary (<kind>)"``) if that does not reach S.
 
     Raises
     ------
@@ -70,7 +74,7 @@ def solve_snopt_lcc(problem: MPCC, x0: ArrayLike, *, complementarity_tol: float 
     t0 = time.perf_counter()
     x = problem.check_x(x0, "x0")
     stages = Stages.start(problem, "snopt_lcc", "snopt", solver_options, complementarity_tol,
-                          feasibility_tol, t0, relaxed=False)
+                          feasibility_tol, t0, relaxed=False, time_limit=time_limit)
     prog, slacks = build_lcc_program(problem)
     G, H = problem.evaluate_pairs(x)
     guess = np.empty(prog.num_vars())
