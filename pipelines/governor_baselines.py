@@ -16,7 +16,12 @@ Np = 3, 32-facet polygons, margin 1e-2 of :class:`ftcbook.governor.config.Govern
   step k + 100 repeats step k) solved by SCIP (global reference optimum) and by the governor's
   local dual NLP (:meth:`ftcbook.governor.reference_governor.Governor.solve_dual`, started from
   the targets as the receding run would without a previous plan) and by the MILP-seeded dual, for a
-  like-for-like comparison.
+  like-for-like comparison;
+* the exact fast-sample governor (``dual_exact`` of ``pipelines/governor_run.py``, read from its
+  ``runs.json``): at its ``--exact-spot`` costliest steps where the slow-segment plan left an
+  inter-sample inside and the exact NLP ran, the same step problem (state, targets, previous
+  state, input and point, inter-samples included) solved by SCIP, against the cost the receding
+  run reached.
 
 Outputs in ``--out``: ``baselines.json`` (costs, statuses, certificates, SCIP bounds and gaps --
 deterministic, an artifact) and ``baselines_timing.json`` (wall-clock solve times, a timing
@@ -33,7 +38,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ftcbook.book.manifest import library_sources, write_json, write_manifest
+from ftcbook.book.manifest import library_sources, read_json, write_json, write_manifest
 from ftcbook.fdi.design import paper_design
 from ftcbook.governor.baseline_runs import BaselineRun, run_baseline
 from ftcbook.governor.baseline_solution import BaselineSolution
@@ -42,6 +47,8 @@ from ftcbook.governor.milp import PWLCost
 from ftcbook.governor.milp_dual import solve_milp_dual
 from ftcbook.governor.reference_governor import Governor
 from ftcbook.governor.scip import solve_scip
+from ftcbook.governor.slow_model import circle_slow_reference, mapped_points
+from ftcbook.governor.step import step_problem
 
 ROOT = Path(__file__).resolve().parents[1]
 STEPS_PER_TURN = 200
@@ -83,6 +90,8 @@ def main(argv: list[str] | None = None) -> Path:
     ap.add_argument("--steps", type=int, default=STEPS_PER_TURN)
     ap.add_argument("--scip-steps", type=int, default=4)
     ap.add_argument("--spot", type=int, default=3)
+    ap.add_argument("--exact-spot", type=int, default=4)
+    ap.add_argument("--runs", type=Path, default=ROOT / "data" / "governor" / "runs.json")
     args = ap.parse_args(argv)
     if args.steps < 1 or args.scip_steps < 0 or args.spot < 0:
         raise ValueError("--steps must be >= 1, --scip-steps and --spot >= 0")
@@ -141,6 +150,7 @@ def main(argv: list[str] | None = None) -> Path:
                          "dual_nlp_time": nlp.solve_time, "milp_dual_time": md.solve_time})
     out["spot"] = spots
     timing["spot"] = spot_tim
+    out["exact_spot"], timing["exact_spot"] = exact_spots(design, args.runs, args.exact_spot)
     times = np.array([t["solve_time"] for t in milp_tim])
     timing["milp_summary"] = {"mean": times.mean(), "median": float(np.median(times)),
                               "max": times.max(), "total": times.sum()}
@@ -154,6 +164,33 @@ def main(argv: list[str] | None = None) -> Path:
     inputs = [script, *library_sources()]
     return write_manifest(args.out, "governor_baselines", inputs=inputs, artifacts=[art],
                           seed=None, timing=[tim])
+
+
+def exact_spots(design, runs_path: Path, count: int) -> tuple[list[dict], list[dict]]:
+    """SCIP on the step problems of the ``count`` costliest exact-stage steps of ``dual_exact``
+    (module docstring), with the run's cost at each."""
+    recs = read_json(runs_path, "pipelines")["runs"]["dual_exact"]["records"]
+    gov = Governor(design, GovernorConfig(fast_samples=True))
+    R, Ur = circle_slow_reference(gov.model, steps_per_turn=STEPS_PER_TURN,
+                                  T=len(recs) + gov.config.Np)
+    hard = [r for r in recs if r["exact_stage"] and r["step"] > 0]
+    chosen: list = []
+    for r in sorted(hard, key=lambda r: -r["cost"]):
+        if len(chosen) < count and all(abs(r["cost"] - c["cost"]) > 1e-6 * max(1.0, c["cost"])
+                                       for c in chosen):
+            chosen.append(r)
+    det, tim = [], []
+    for r in tqdm(chosen, desc="SCIP on exact fast-sample steps"):
+        k, prev = r["step"], recs[r["step"] - 1]
+        xp, up = np.asarray(prev["x"]), np.asarray(prev["u"])
+        p = step_problem(gov, r["x"], R[k + 1:k + 1 + gov.config.Np], Ur[k:k + gov.config.Np],
+                         mapped_points(design, gov.model, xp, up), up, x_prev=xp)
+        sc = solve_scip(p, time_limit=SCIP_TIME_LIMIT)
+        sd, st = solution_record(sc)
+        det.append({"step": k, "run_cost": r["cost"], "scip": sd,
+                    "run_over_scip": r["cost"] / sc.cost if sc.success else None})
+        tim.append({"step": k, "scip": st})
+    return det, tim
 
 
 if __name__ == "__main__":

@@ -27,6 +27,12 @@ when its last stage misses the tolerance), over the whole turn like the other me
 1.7 s a Scholtes step: the longest part of this pipeline). ``timing_comparison`` gives the ratio
 of median solve times MPCC / dual over the same steps.
 
+``dual_exact`` keeps, besides the slow segments, every fast inter-sample of every constrained
+segment out of the obstacles, each as a point with its own separating line
+(``GovernorConfig(fast_samples=True)``, :mod:`ftcbook.governor.fast_samples`): the exact
+alternative to Remark 6's enlargement. Its per-step phases (segment QP, NLP build, IPOPT) are
+recorded in ``timing.json`` for the real-time question.
+
 ``dual_rate_limited`` adds the input-rate bound ``|u_{l+1} - u_l| <= RATE_BOUND`` to (22b): the
 rate bound that the a priori curvature bound of Remark 6 would need. It tests whether limiting
 the input jumps shrinks the inter-sample deviation (it does not: the free response's curvature
@@ -78,7 +84,8 @@ def record(r) -> dict:
     c = r.certificate
     out = {"step": r.step, "reference": r.reference, "x": r.x, "u": r.u, "cost": r.cost,
            "status": r.status, "solver": r.solver, "certified": r.certified,
-           "polished": r.detail.startswith("polish:")}
+           "polished": r.detail.startswith("polish:"),
+           "exact_stage": "exact inter-samples" in r.detail}
     if c is not None:
         out.update({"corner_cut": c.corner_cut, "fast_margin": c.fast_margin,
                     "dense_margin": c.dense_margin, "lp_lambda": c.lp_lambda,
@@ -126,13 +133,15 @@ def main(argv: list[str] | None = None) -> int:
              "min_margin": float(m.min())}
 
     runs, timing = {}, {}
-    configs = {"pointwise": ("pointwise", GovernorConfig()), "dual": ("dual", GovernorConfig())}
+    configs = {"pointwise": ("pointwise", GovernorConfig()), "dual": ("dual", GovernorConfig()),
+               "dual_exact": ("dual", GovernorConfig(fast_samples=True))}
     for name, (method, cfg) in configs.items():
         run = run_governor(method, N_STEPS, design, cfg, STEPS_PER_TURN, progress=True)
         s, t = summary(run)
         runs[name] = {"method": method, "summary": s, "records": [record(r) for r in run.records],
                       "xbar": run.xbar, "ubar": run.ubar}
-        timing[name] = {"solve_time": t, "per_step": [r.solve_time for r in run.records]}
+        timing[name] = {"solve_time": t, "per_step": [r.solve_time for r in run.records],
+                        "phases": [dict(r.phases) for r in run.records]}
     dev = runs["dual"]["summary"]["max_deviation"]
     delta_max = float(np.ceil(REMARK6_FACTOR * dev * 1000) / 1000)
     for name, delta in (("dual_remark6", REMARK6_INFLATION), ("dual_remark6_max", delta_max)):

@@ -54,7 +54,7 @@ STEP_FIELDS = {name: getattr(PROB, name) for name in (
     "x_bound", "Q", "R", "margin")}
 
 
-def pointwise_solve(k, x, r_x, r_u, warm, xi_prev, u_prev):
+def pointwise_solve(k, x, r_x, r_u, warm, xi_prev, u_prev, x_prev):
     """A ``solve`` for :func:`runs.receding_horizon`: the point-wise plan."""
     plan = GOV.solve("pointwise", x, r_x, r_u, warm, xi_prev, u_prev)
     return plan, plan

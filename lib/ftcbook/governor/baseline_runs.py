@@ -118,8 +118,8 @@ def run_baseline(method: str, n_steps: int, design: FDIDesign | None = None,
     design = design or paper_design()
     gov = Governor(design, config)
 
-    def solve(k, x, r_x, r_u, warm, xi_prev, u_prev):
-        prob = step_problem(gov, x, r_x, r_u, xi_prev, u_prev)
+    def solve(k, x, r_x, r_u, warm, xi_prev, u_prev, x_prev):
+        prob = step_problem(gov, x, r_x, r_u, xi_prev, u_prev, x_prev=x_prev)
         sol = solve_step(method, prob, gov, **options)
         return (prob, sol), sol
 

@@ -70,6 +70,15 @@ class GovernorConfig:
         ``mu_j g_j <= sigma``, ``sigma = sigma0, sigma0 shrink, ...`` down to ``sigma_min``
         (default 1e-4, 1e-6, 1e-8: the start is already complementary, and the 7-stage
         schedule from 1e-2 by 0.1 reached the same plans at about twice the time).
+    fast_samples : bool
+        Also keep the fast inter-samples of every constrained segment out of the obstacles, each
+        as a point with its own separating line (:mod:`ftcbook.governor.fast_samples`): exact
+        where Remark 6 enlarges.
+    time_budget : float or None
+        Wall-clock seconds one step of the dual route may take (the slow period for real time);
+        IPOPT gets what is left as ``max_wall_time``, and a step whose budget is spent before an
+        exact plan is found returns ``'infeasible'``, so that the receding loop applies the
+        shifted previous plan (:mod:`ftcbook.governor.runs`). ``None``: no limit.
     mpcc_tol : float
         Complementarity and feasibility tolerance of the MPCC answers, and the slack allowed in
         the a-posteriori check ``lambda* >= 1 + margin - mpcc_tol`` (and ``lambda* > 1``) of the
@@ -93,6 +102,8 @@ class GovernorConfig:
     mpcc_shrink: float = 1e-2
     mpcc_sigma_min: float = 1e-8
     mpcc_tol: float = 1e-6
+    fast_samples: bool = False
+    time_budget: float | None = None
 
     def __post_init__(self) -> None:
         integer(self.N, "N", 1)
@@ -122,6 +133,10 @@ class GovernorConfig:
                              f"{self.mpcc_sigma_min}, {self.mpcc_sigma0}")
         in_interval(self.mpcc_shrink, "mpcc_shrink", 0, 1, (False, False))
         in_interval(self.mpcc_tol, "mpcc_tol", 0, 1, (False, False))
+        if self.time_budget is not None:
+            positive(self.time_budget, "time_budget")
+        if not isinstance(self.fast_samples, bool):
+            raise ValueError(f"fast_samples must be a bool; got {self.fast_samples!r}")
 
 
 @dataclass(frozen=True)
@@ -129,7 +144,8 @@ class Plan:
     """One solve of the governor: inputs ``U`` (Np, m), states ``X`` (Np + 1, n) incl. ``x_0``.
 
     ``status`` is ``'optimal'``, ``'segment_qp'`` or ``'infeasible'``; ``U``/``X`` are ``None``
-    when infeasible. ``solver`` names what produced the plan, ``detail`` the solver outcome.
+    when infeasible. ``solver`` names what produced the plan, ``detail`` the solver outcome,
+    ``phases`` where the time went (``(name, seconds)``, summed over the solves of the step).
     """
 
     status: str
@@ -140,6 +156,7 @@ class Plan:
     solver: str
     detail: str
     iterations: int = 0
+    phases: tuple[tuple[str, float], ...] = ()
 
     @property
     def success(self) -> bool:

@@ -30,7 +30,8 @@ def solve_milp_dual(problem: StepProblem, governor: Governor, pwl: PWLCost | Non
     if not sol.success:
         # The MILP's shared facet can be infeasible where the exact exclusion is not (e.g. a
         # previous point beyond no facet): then the dual NLP runs alone from the targets.
-        nlp = governor.solve_dual(p.x0, p.r_x, p.r_u, xi_prev=p.xi_prev, u_prev=p.u_prev)
+        nlp = governor.solve_dual(p.x0, p.r_x, p.r_u, xi_prev=p.xi_prev, u_prev=p.u_prev,
+                                  x_prev=p.x_prev)
         if nlp.status != "optimal":
             return BaselineSolution(**{**sol.__dict__, "solve_time": time.perf_counter() - t0,
                                        "detail": f"{sol.detail}; dual NLP alone: {nlp.status}"})
@@ -38,7 +39,7 @@ def solve_milp_dual(problem: StepProblem, governor: Governor, pwl: PWLCost | Non
         return finish(p, "optimal", nlp.U, nlp.cost, nan, nan, nan, t0, "ipopt",
                       f"MILP {sol.status}; dual NLP alone {nlp.cost:.6g}", sol.size or {})
     nlp = governor.solve_dual(p.x0, p.r_x, p.r_u, U_warm=sol.U, xi_prev=p.xi_prev,
-                              u_prev=p.u_prev)
+                              u_prev=p.u_prev, x_prev=p.x_prev)
     if nlp.status == "optimal" and nlp.cost <= sol.cost:
         return finish(p, sol.status, nlp.U, nlp.cost, sol.primal_bound, sol.dual_bound,
                       sol.gap, t0, "highs+ipopt",

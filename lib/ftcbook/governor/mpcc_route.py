@@ -69,7 +69,7 @@ def kkt_program(step: StepProblem, start: NDArray,
     LPFailure
         If an LP (25) of the start fails.
     """
-    prog, U, XI, xi_w, init_pairs = lifted_program(step, start)
+    prog, U, XI, xi_w, init_pairs, _ = lifted_program(step, start)
     mp = MPCC(prog)
     for a, b in segs:
         for i, P in enumerate(step.obstacles):

@@ -31,17 +31,21 @@ PREV_EPS = 1e-12
 """Slack of the test that the fixed previous point is beyond a facet at level ``1 + margin``."""
 
 
-def facet_choice(step: StepProblem, xi_w: NDArray, pairs: list[tuple[int, int]]) -> list[int]:
+def facet_choice(step: StepProblem, xi_w: NDArray, pairs: list[tuple[int, int]],
+                 U_w: NDArray | None = None) -> list[int]:
     """Per pair ``(a, b)`` of point indices (``a = b`` for a point, ``-1`` = ``xi_prev``) and
-    obstacle, the facet with the largest gauge of the worse end point at the mapped points
-    ``xi_w`` (only facets that the fixed previous point is beyond)."""
+    obstacle, the facet with the largest gauge of the worst of its points at the mapped points
+    ``xi_w``: the end points and, with ``step.fast`` and the plan ``U_w``, the segment's fast
+    inter-samples (only facets that the fixed previous point is beyond)."""
     finite_array(xi_w, "xi_w")
     lvl = step.level
     choice = []
     for a, b in pairs:
+        inner = [] if U_w is None else step.inter_sample_values((a, b), U_w)
         for i, P in enumerate(step.obstacles):
-            g = np.minimum(P.H @ step.point(a, i, xi_w) / P.h,
-                           P.H @ step.point(b, i, xi_w) / P.h)
+            pts = [step.point(a, i, xi_w), step.point(b, i, xi_w)]
+            pts += [f for k, f in inner if k == i]
+            g = np.min([P.H @ q / P.h for q in pts], axis=0)
             if a < 0:  # only facets that the fixed previous point is beyond
                 g = np.where(P.H @ step.xi_prev[i] >= lvl * P.h - PREV_EPS, g, -np.inf)
             choice.append(int(np.argmax(g)))
@@ -52,16 +56,26 @@ def facet_choice(step: StepProblem, xi_w: NDArray, pairs: list[tuple[int, int]])
 def facet_program(step: StepProblem, pairs: list[tuple[int, int]],
                   choice: list[int]) -> tuple[MathematicalProgram, NDArray] | None:
     """The QP of one facet choice: :func:`ftcbook.governor.program.base_program` with every
-    point of a pair beyond its chosen facet, ``H_j xi >= (1 + margin) h_j``; returns the program
-    and its inputs, or None if the fixed previous point is not beyond a chosen facet."""
+    point of a pair (and, with ``step.fast``, every fast inter-sample of a segment) beyond its
+    chosen facet, ``H_j xi >= (1 + margin) h_j``; returns the program and its inputs, or None if
+    the fixed previous point is not beyond a chosen facet."""
     lvl = step.level
     prog, U, X, xi = base_program(step)
+    states = [step.x0] + [X[ell] for ell in range(step.Np - 1)]
     infeasible_const = False
     q = 0
     for a, b in pairs:
+        inner = step.inter_samples((a, b), states, U)
         for i, P in enumerate(step.obstacles):
             j = choice[q]
             q += 1
+            for k, f in inner:
+                if k == i:
+                    g = P.H[j] @ f - lvl * P.h[j]
+                    if isinstance(g, float) or not g.GetVariables().size():
+                        infeasible_const |= float(g.Evaluate()) < -PREV_EPS
+                    else:
+                        prog.AddLinearConstraint(g >= 0)
             for k in {a, b}:
                 if k < 0:
                     if P.H[j] @ step.xi_prev[i] < lvl * P.h[j] - PREV_EPS:
@@ -84,7 +98,7 @@ def facet_qp(step: StepProblem, config: GovernorConfig, U_warm: NDArray,
     iters = 0
     facets_best: list = []
     for _ in range(config.facet_iterations):
-        choice = facet_choice(step, step.mapped(U_cur), pairs)
+        choice = facet_choice(step, step.mapped(U_cur), pairs, U_cur)
         key = tuple(choice)
         if key in seen:
             break

@@ -68,12 +68,14 @@ def base_program(step: StepProblem) -> tuple[MathematicalProgram, NDArray, NDArr
 
 @quiet_symbolic
 def lifted_program(step: StepProblem,
-                   start: NDArray) -> tuple[MathematicalProgram, NDArray, dict, NDArray, list]:
+                   start: NDArray) -> tuple[MathematicalProgram, NDArray, dict, NDArray, list,
+                                            list]:
     """:func:`base_program` with the mapped points as variables ``XI[l, i]`` tied by linear
     equalities, so that the bilinear terms of the dual and MPCC forms stay two-dimensional.
 
-    Returns the program, ``U``, ``XI``, the mapped points ``xi_w`` of the plan ``start`` and the
-    warm-start pairs ``(variables, values)`` of ``U``, ``X`` and ``XI`` at ``start``.
+    Returns the program, ``U``, ``XI``, the mapped points ``xi_w`` of the plan ``start``, the
+    warm-start pairs ``(variables, values)`` of ``U``, ``X`` and ``XI`` at ``start``, and the
+    states ``x_0..x_{Np-1}`` (``x_0`` data, then variables).
     """
     prog, U, X, xi = base_program(step)
     xi_w = step.mapped(start)
@@ -86,7 +88,7 @@ def lifted_program(step: StepProblem,
             prog.AddLinearEqualityConstraint(v - xi[ell][i], np.zeros(pdim))
             XI[ell, i] = v
             init_pairs.append((v, xi_w[ell, i]))
-    return prog, U, XI, xi_w, init_pairs
+    return prog, U, XI, xi_w, init_pairs, [step.x0] + [X[ell] for ell in range(step.Np - 1)]
 
 
 def initial_vector(prog: MathematicalProgram, init_pairs: list) -> NDArray[np.float64]:

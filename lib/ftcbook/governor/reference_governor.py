@@ -29,6 +29,7 @@ from ftcbook.fdi.design import FDIDesign
 from ftcbook.governor.config import METHODS, GovernorConfig, Plan
 from ftcbook.governor.curvature import curvature_bound
 from ftcbook.governor.dual import dual_plan
+from ftcbook.governor.fast_samples import inter_sample_maps
 from ftcbook.governor.mpcc_route import MPCC_SOLVERS, mpcc_plan
 from ftcbook.governor.obstacles import governor_obstacles, polytope_vertices
 from ftcbook.governor.pointwise import pointwise_plan
@@ -47,8 +48,9 @@ class Governor:
 
     The solve methods take ``x0`` (n,), the targets ``r_x`` (Np, n) ``r_1..r_Np`` and ``r_u``
     (Np, m) ``u^r_0..u^r_{Np-1}``, a warm start ``U_warm`` (Np, m) (default ``r_u``), the
-    previous applied mapped point ``xi_prev`` (S, p tau) and input ``u_prev`` (m,), and return
-    a :class:`ftcbook.governor.config.Plan`.
+    previous applied mapped point ``xi_prev`` (S, p tau), input ``u_prev`` (m,) and state
+    ``x_prev`` (n,) (needed with ``config.fast_samples``), and return a
+    :class:`ftcbook.governor.config.Plan`.
     """
 
     def __init__(self, design: FDIDesign, config: GovernorConfig | None = None) -> None:
@@ -64,6 +66,7 @@ class Governor:
         self.inflation = np.array(delta, dtype=float)
         self.obstacles = governor_obstacles(design, c.n_directions, self.inflation)
         self.vertices = tuple(polytope_vertices(P) for P in self.obstacles)
+        self.fast = inter_sample_maps(design, self.model) if c.fast_samples else ()
 
     def cost(self, x0: ArrayLike, U: ArrayLike, r_x: ArrayLike, r_u: ArrayLike) -> float:
         """Cost (22a) of the plan ``U`` (:func:`ftcbook.governor.step.tracking_cost`)."""
@@ -71,24 +74,25 @@ class Governor:
 
     def solve_pointwise(self, x0: ArrayLike, r_x: ArrayLike, r_u: ArrayLike,
                         U_warm: ArrayLike | None = None, xi_prev: ArrayLike | None = None,
-                        u_prev: ArrayLike | None = None) -> Plan:
+                        u_prev: ArrayLike | None = None, x_prev: ArrayLike | None = None) -> Plan:
         """Governor (22) with (20) at the slow samples ``xi_0..xi_{Np-1}`` (sequential QP,
         :func:`ftcbook.governor.pointwise.pointwise_plan`). ``xi_prev`` is unused here (the
         point-wise method does not look at segments) but checked."""
-        step = step_problem(self, x0, r_x, r_u, xi_prev, u_prev)
+        step = step_problem(self, x0, r_x, r_u, xi_prev, u_prev, x_prev=x_prev)
         return pointwise_plan(step, self.config, U_warm)
 
     def solve_dual(self, x0: ArrayLike, r_x: ArrayLike, r_u: ArrayLike,
                    U_warm: ArrayLike | None = None, xi_prev: ArrayLike | None = None,
-                   u_prev: ArrayLike | None = None) -> Plan:
+                   u_prev: ArrayLike | None = None, x_prev: ArrayLike | None = None) -> Plan:
         """Governor (22) with the segment exclusion (23) via the dual of (25) (bilinear NLP,
         :func:`ftcbook.governor.dual.dual_plan`)."""
-        step = step_problem(self, x0, r_x, r_u, xi_prev, u_prev)
+        step = step_problem(self, x0, r_x, r_u, xi_prev, u_prev, x_prev=x_prev)
         return dual_plan(step, self.config, self.vertices, U_warm)
 
     def solve_mpcc(self, x0: ArrayLike, r_x: ArrayLike, r_u: ArrayLike,
                    U_warm: ArrayLike | None = None, xi_prev: ArrayLike | None = None,
-                   u_prev: ArrayLike | None = None, solver: str = "scholtes") -> Plan:
+                   u_prev: ArrayLike | None = None, solver: str = "scholtes",
+                   x_prev: ArrayLike | None = None) -> Plan:
         """Governor (22) with the segment exclusion (23) via the KKT conditions (27) of (25)
         (an MPCC solved by ``solver`` ``'scholtes'`` or ``'snopt'``,
         :func:`ftcbook.governor.mpcc_route.mpcc_plan`).
@@ -100,7 +104,7 @@ class Governor:
         """
         if solver not in MPCC_SOLVERS:
             raise ValueError(f"solver must be 'scholtes' or 'snopt'; got {solver!r}")
-        step = step_problem(self, x0, r_x, r_u, xi_prev, u_prev)
+        step = step_problem(self, x0, r_x, r_u, xi_prev, u_prev, x_prev=x_prev)
         return mpcc_plan(step, self.config, solver, U_warm)
 
     def solve(self, method: str, *args, **kwargs) -> Plan:

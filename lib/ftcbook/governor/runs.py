@@ -52,6 +52,7 @@ class StepRecord:
     certificate: StepCertificate | None = None
     x_fast: NDArray[np.float64] | None = None
     u_fast: NDArray[np.float64] | None = None
+    phases: tuple[tuple[str, float], ...] = ()
 
     @property
     def certified(self) -> bool:
@@ -121,9 +122,9 @@ class Horizon:
     stopped: bool
 
 
-Solve = Callable[[int, NDArray, NDArray, NDArray, NDArray, NDArray | None, NDArray | None],
-                 tuple[object, object]]
-"""``solve(k, x, r_x, r_u, U_warm, xi_prev, u_prev) -> (answer, plan)``: ``plan`` has ``U``
+Solve = Callable[[int, NDArray, NDArray, NDArray, NDArray, NDArray | None, NDArray | None,
+                  NDArray | None], tuple[object, object]]
+"""``solve(k, x, r_x, r_u, U_warm, xi_prev, u_prev, x_prev) -> (answer, plan)``: ``plan`` has ``U``
 (None on failure), ``status`` and ``cost``."""
 
 
@@ -148,7 +149,7 @@ def receding_horizon(gov: Governor, n_steps: int, solve: Solve, steps_per_turn: 
     Xs, Us, outcomes = [x], [], []
     last_plan: NDArray | None = None
     age = 0
-    xi_prev = u_prev = None
+    xi_prev = u_prev = x_prev = None
     stopped = False
     it: Sequence[int] = range(int(n_steps))
     if progress:
@@ -160,7 +161,7 @@ def receding_horizon(gov: Governor, n_steps: int, solve: Solve, steps_per_turn: 
             warm = np.vstack([last_plan[age + 1:], np.repeat(last_plan[-1:], age + 1, axis=0)])
         else:
             warm = r_u
-        answer, plan = solve(k, x, r_x, r_u, warm, xi_prev, u_prev)
+        answer, plan = solve(k, x, r_x, r_u, warm, xi_prev, u_prev, x_prev)
         if plan.U is not None:
             u, status, last_plan, age, cost = plan.U[0], plan.status, plan.U, 0, plan.cost
         elif last_plan is not None and age + 1 < c.Np:
@@ -175,7 +176,7 @@ def receding_horizon(gov: Governor, n_steps: int, solve: Solve, steps_per_turn: 
             break
         outcomes.append(Outcome(k, x, u, cost, status, answer))
         xi_prev = mapped_points(gov.design, model, x, u)
-        u_prev = u
+        u_prev, x_prev = u, x
         x = model.step(x, u)
         Xs.append(x)
         Us.append(u)
@@ -228,8 +229,9 @@ def run_governor(method: str, n_steps: int, design: FDIDesign | None = None,
     design = design or paper_design()
     gov = Governor(design, config)
 
-    def solve(k, x, r_x, r_u, warm, xi_prev, u_prev):
-        plan = gov.solve(method, x, r_x, r_u, U_warm=warm, xi_prev=xi_prev, u_prev=u_prev)
+    def solve(k, x, r_x, r_u, warm, xi_prev, u_prev, x_prev):
+        plan = gov.solve(method, x, r_x, r_u, U_warm=warm, xi_prev=xi_prev, u_prev=u_prev,
+                         x_prev=x_prev)
         return plan, plan
 
     run = receding_horizon(gov, n_steps, solve, steps_per_turn, radius, x0,
@@ -246,7 +248,8 @@ def _record(gov: Governor, R: NDArray, o: Outcome) -> StepRecord:
     plan = o.answer
     if o.u is None:
         return StepRecord(o.step, R[o.step], o.x, None, float("nan"), plan.solve_time,
-                          "infeasible", plan.solver, plan.detail)
+                          "infeasible", plan.solver, plan.detail, phases=plan.phases)
     xf = gov.model.fast_samples(o.x, o.u)
     return StepRecord(o.step, R[o.step], o.x, o.u, o.cost, plan.solve_time, o.status,
-                      plan.solver, plan.detail, None, xf[:-1], np.tile(o.u, (gov.model.N, 1)))
+                      plan.solver, plan.detail, None, xf[:-1], np.tile(o.u, (gov.model.N, 1)),
+                      plan.phases)

@@ -80,6 +80,7 @@ def solve_scip(problem: StepProblem, time_limit: float = 60.0, gap: float = 1e-6
     segs = p.segments()
     XI = add_points(mdl, p, U, X, segs)
     n_bilinear = add_polar_exclusion(mdl, p, XI, segs)
+    n_bilinear += add_inter_sample_exclusion(mdl, p, U, X, segs)
     tc = add_cost(mdl, p, U, X)
     size = {"variables": mdl.getNVars(), "bilinear_products": n_bilinear,
             "rows": mdl.getNConss()}
@@ -177,6 +178,49 @@ def add_polar_exclusion(mdl, p: StepProblem, XI: dict, segs: list[tuple[int, int
                 else:
                     mdl.addCons(quicksum(w[k] * XI[e, i][k] for k in range(len(w))) >= lvl)
                     n_bilinear += len(w)
+    return n_bilinear
+
+
+def add_inter_sample_exclusion(mdl, p: StepProblem, U: list, X: list,
+                               segs: list[tuple[int, int]]) -> int:
+    """With ``p.fast``: every fast inter-sample ``f`` of the segments as bounded auxiliary
+    variables (interval bounds from (22b)) with its own ``w`` in the polar and ``w' f >= 1 +
+    margin`` (as :func:`add_polar_exclusion` for a point); returns the bilinear products."""
+    from pyscipopt import quicksum
+
+    states = [np.asarray(p.x0)] + [np.array(X[ell], dtype=object) for ell in range(p.Np - 1)]
+    Uo = [np.array(row, dtype=object) for row in U]
+    n_bilinear = 0
+    for s, (a, b) in enumerate(segs):
+        if not p.fast or b != a + 1:
+            continue
+        for q, (i, fmap) in enumerate((i, f) for row in p.fast for i, f in enumerate(row)):
+            ob = p.obstacles[i]
+            if a < 0:
+                c = fmap.Ex @ p.x_prev + fmap.Ea @ p.u_prev
+                lo, hi = c - p.u_bound * np.abs(fmap.Eb).sum(1), c + p.u_bound * np.abs(
+                    fmap.Eb).sum(1)
+                expr = [float(c[k]) + quicksum(fmap.Eb[k, j] * Uo[b][j] for j in range(p.m))
+                        for k in range(c.size)]
+            else:
+                r = (p.x_bound * np.abs(fmap.Ex).sum(1)
+                     + p.u_bound * (np.abs(fmap.Ea).sum(1) + np.abs(fmap.Eb).sum(1)))
+                lo, hi = -r, r
+                expr = list(fmap(states[a], Uo[a], Uo[b]))
+            f = [mdl.addVar(f"f_{s}_{q}_{k}", lb=float(lo[k]), ub=float(hi[k]))
+                 for k in range(len(expr))]
+            for k in range(len(f)):
+                mdl.addCons(f[k] == expr[k])
+            G = ob.H / ob.h[:, None]
+            mu = [mdl.addVar(f"muf_{s}_{q}_{j}", lb=0.0, ub=float(1.0 / ob.h[j]))
+                  for j in range(ob.H.shape[0])]
+            mdl.addCons(quicksum(ob.h[j] * mu[j] for j in range(len(mu))) == 1.0)
+            w = [mdl.addVar(f"wf_{s}_{q}_{k}", lb=float(G[:, k].min()), ub=float(G[:, k].max()))
+                 for k in range(ob.H.shape[1])]
+            for k in range(len(w)):
+                mdl.addCons(w[k] == quicksum(ob.H[j, k] * mu[j] for j in range(len(mu))))
+            mdl.addCons(quicksum(w[k] * f[k] for k in range(len(w))) >= p.level)
+            n_bilinear += len(w)
     return n_bilinear
 
 

@@ -52,11 +52,12 @@ def _segment(P: Polytope, a: ArrayLike,
     return finite_array(a, "a", (d,)), finite_array(b, "b", (d,))
 
 
-def segment_lp(P: Polytope, a: ArrayLike, b: ArrayLike) -> SegmentLP:
+def segment_lp(P: Polytope, a: ArrayLike, b: ArrayLike, printed: bool = False) -> SegmentLP:
     """Solve the LP (25) for the segment ``alpha a + (1 - alpha) b``, ``alpha in [0, 1]``.
 
     ``min lambda s.t. H (b + alpha (a - b)) <= lambda h, 0 <= alpha <= 1`` (the paper's (25b)
-    ``1 <= lambda`` dropped, module docstring). HiGHS; the multipliers of the facet rows and of
+    ``1 <= lambda`` dropped, module docstring; ``printed=True`` keeps it, so that
+    ``lambda* = max(1, gauge)``). HiGHS; the multipliers of the facet rows and of
     ``alpha <= 1`` are returned as ``mu >= 0``, ``nu >= 0``.
 
     Raises
@@ -68,8 +69,9 @@ def segment_lp(P: Polytope, a: ArrayLike, b: ArrayLike) -> SegmentLP:
     Hd = P.H @ (a - b)
     # variables (alpha, lambda); rows: alpha H d - lambda h <= -H b
     A_ub = np.column_stack([Hd, -P.h])
-    res = linprog(c=[0.0, 1.0], A_ub=A_ub, b_ub=-(P.H @ b), bounds=[(0.0, 1.0), (None, None)],
-                  method="highs")
+    floor = 1.0 if printed else None
+    res = linprog(c=[0.0, 1.0], A_ub=A_ub, b_ub=-(P.H @ b),
+                  bounds=[(0.0, 1.0), (floor, None)], method="highs")
     if res.status != 0:
         raise LPFailure(f"LP (25) failed: HiGHS status {res.status} ({res.message})")
     mu = np.maximum(-np.asarray(res.ineqlin.marginals), 0.0)

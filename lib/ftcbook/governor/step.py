@@ -13,6 +13,10 @@ Every program of the governor (:mod:`ftcbook.governor.pointwise`, :mod:`ftcbook.
   segments constrained are ``[xi_{-1}, xi_0]`` (the previous applied point, a constant) and
   ``[xi_l, xi_{l+1}]``, ``l = 0 .. Np-2`` -- ``Np`` segments, as in (23) for ``l = 1..Np``
   (:func:`constrained_segments`).
+* **Fast inter-samples.** With ``fast`` (:func:`ftcbook.governor.fast_samples.inter_sample_maps`)
+  the programs also keep the ``N - 1`` fast reference outputs strictly inside every constrained
+  segment out of the obstacles (:meth:`StepProblem.inter_samples`); the segment ``[xi_{-1},
+  xi_0]`` then needs the previous applied state and input (``x_prev``, ``u_prev``).
 """
 
 from __future__ import annotations
@@ -80,6 +84,11 @@ class StepProblem:
         (22b), the weights of (22a) and the gauge margin (level ``1 + margin``).
     du_bound : float or None
         Optional rate bound ``|u_{l+1} - u_l|_inf <= du_bound`` (as in ``GovernorConfig``).
+    fast : tuple
+        Inter-sample maps ``fast[j - 1][i]`` (:mod:`ftcbook.governor.fast_samples`); empty: the
+        slow points and segments only.
+    x_prev : ndarray, shape (n,), or None
+        Previous applied slow state (with ``fast`` and ``xi_prev``, for ``[xi_{-1}, xi_0]``).
     """
 
     model: SlowModel
@@ -97,9 +106,11 @@ class StepProblem:
     R: float = 1.0
     margin: float = 1e-2
     du_bound: float | None = None
+    fast: tuple = ()
+    x_prev: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
-        for name in ("x0", "r_x", "r_u", "xi_prev", "u_prev"):
+        for name in ("x0", "r_x", "r_u", "xi_prev", "u_prev", "x_prev"):
             if getattr(self, name) is not None:
                 finite_array(getattr(self, name), name)
         n, m = self.n, self.m
@@ -122,6 +133,13 @@ class StepProblem:
             raise ValueError(f"xi_prev must be ({S}, {d}); got {self.xi_prev.shape}")
         if self.u_prev is not None and self.u_prev.shape != (m,):
             raise ValueError(f"u_prev must be ({m},); got {self.u_prev.shape}")
+        if self.x_prev is not None and self.x_prev.shape != (n,):
+            raise ValueError(f"x_prev must be ({n},); got {self.x_prev.shape}")
+        if self.fast and self.xi_prev is not None and (self.x_prev is None or self.u_prev is None):
+            raise ValueError("with fast inter-samples and xi_prev, x_prev and u_prev are needed "
+                             "for the segment [xi_-1, xi_0]")
+        if any(len(row) != S for row in self.fast):
+            raise ValueError(f"fast must hold one map per obstacle ({S}) for every offset")
         for name in ("u_bound", "x_bound", "Q"):
             positive(getattr(self, name), name)
         nonnegative(self.R, "R")
@@ -179,6 +197,22 @@ class StepProblem:
         integer(i, "i", low=0, high=self.S - 1)
         return self.xi_prev[i] if k < 0 else xi[k, i]
 
+    def inter_samples(self, seg: tuple[int, int], states: Sequence,
+                      U: Sequence) -> list[tuple[int, object]]:
+        """``(i, f)`` for every fast inter-sample ``f`` strictly inside segment ``seg = (a, a + 1)``
+        and obstacle ``i`` (none without ``fast``, or for a point ``(0, 0)``). ``states`` are
+        ``x_0..x_{Np-1}`` and ``U`` the inputs of the plan: numbers, or program variables."""
+        a, b = seg
+        if not self.fast or b != a + 1:
+            return []
+        x_a, u_a = (self.x_prev, self.u_prev) if a < 0 else (states[a], U[a])
+        return [(i, f(x_a, u_a, U[b])) for row in self.fast for i, f in enumerate(row)]
+
+    def inter_sample_values(self, seg: tuple[int, int], U: ArrayLike) -> list[tuple[int, NDArray]]:
+        """:meth:`inter_samples` of the plan ``U`` as numbers."""
+        U = np.asarray(U, dtype=float).reshape(self.Np, self.m)
+        return self.inter_samples(seg, self.states(U), U)
+
     def segment_gauges(self, U: ArrayLike) -> NDArray[np.float64]:
         """``lambda*`` of the LP (25) of every constrained segment and obstacle, in closed form
         (:func:`ftcbook.governor.segment_lp.min_gauge_on_segment`); shape (n_segments, S)."""
@@ -203,9 +237,11 @@ class StepProblem:
 
 def step_problem(governor: Governor, x0: ArrayLike, r_x: ArrayLike, r_u: ArrayLike,
                  xi_prev: ArrayLike | None = None, u_prev: ArrayLike | None = None,
-                 obstacles: Sequence[Polytope] | None = None) -> StepProblem:
+                 obstacles: Sequence[Polytope] | None = None,
+                 x_prev: ArrayLike | None = None) -> StepProblem:
     """The :class:`StepProblem` of one step of ``governor`` (its model, maps, polygons, bounds,
-    weights, margin and rate bound). ``obstacles`` overrides the governor's polygons.
+    weights, margin, rate bound and, with ``config.fast_samples``, inter-sample maps).
+    ``obstacles`` overrides the governor's polygons.
 
     Raises
     ------
@@ -228,4 +264,5 @@ def step_problem(governor: Governor, x0: ArrayLike, r_x: ArrayLike, r_u: ArrayLi
         xi_prev=None if xi_prev is None else np.asarray(xi_prev, dtype=float),
         u_prev=None if u_prev is None else np.asarray(u_prev, dtype=float),
         u_bound=c.u_bound, x_bound=c.x_bound, Q=c.Q, R=c.R, margin=c.margin,
-        du_bound=c.du_bound)
+        du_bound=c.du_bound, fast=governor.fast,
+        x_prev=None if x_prev is None else np.asarray(x_prev, dtype=float))

@@ -131,3 +131,36 @@ def spot_gaps(base: dict) -> dict[str, list[float]]:
     the spot steps (``'nlp'``, ``'milp'``, ``'seeded'``)."""
     keys = {"nlp": "nlp_over_scip", "milp": "milp_over_scip", "seeded": "milp_dual_over_scip"}
     return {k: [sp[v] - 1 for sp in base["spot"]] for k, v in keys.items()}
+
+
+def printed_25b_check(design: FDIDesign, runs: dict, method: str = "pointwise") -> dict:
+    """Test (26) on the segments of a run that cross an exact obstacle, with the LP (25) as the
+    book solves it and with the printed (25b) ``1 <= lambda`` kept among its constraints.
+
+    The crossing segments are those whose certificate LP (25) (``lp_lambda`` of ``runs.json``,
+    exact obstacles) is below one; each is re-solved here both ways. Returns the segments
+    checked by the certificate (``segments``), the crossing ones, and how many of them each
+    reading rejects: ``lambda* > 1`` on the LP without (25b) (the book), and ``lambda* >= 1``
+    (26) on the LP with it (as printed), which no segment can fail because the LP's own
+    constraint gives ``lambda* >= 1``.
+    """
+    from ftcbook.governor.obstacles import require_origin_inside
+    from ftcbook.governor.segment_lp import segment_lp
+    from ftcbook.governor.slow_model import mapped_points, slow_model
+
+    model = slow_model(design.A, design.B)
+    recs = runs["runs"][method]["records"]
+    xi = mapped_points(design, model, np.array([r["x"] for r in recs]),
+                       np.array([r["u"] for r in recs]))
+    exact = [require_origin_inside(t.H, t.h, f"obstacle {i}")
+             for i, t in enumerate(design.obstacle_test)]
+    lam_cert = np.array([r["lp_lambda"] for r in recs[1:]])
+    crossing = [(k + 1, i) for k, i in zip(*np.nonzero(lam_cert < 1), strict=True)]
+    book = [segment_lp(exact[i], xi[k - 1, i], xi[k, i]).lambda_ for k, i in crossing]
+    printed = [segment_lp(exact[i], xi[k - 1, i], xi[k, i], printed=True).lambda_
+               for k, i in crossing]
+    return {"segments": int(lam_cert.size), "crossing": len(crossing),
+            "book_rejects": sum(not lam > 1 for lam in book),
+            "printed_rejects": sum(not lam >= 1 for lam in printed),
+            "book_max_lambda": float(max(book, default=np.nan)),
+            "printed_min_lambda": float(min(printed, default=np.nan))}
