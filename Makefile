@@ -9,7 +9,8 @@ export MPLBACKEND := Agg
 # Deterministic pipelines (compared by `make verify`) and benchmark pipelines (timed, not compared).
 MANIFESTS := data/manipulator/workspace_manipulator.manifest.json data/fdi/fdi_campaign.manifest.json \
 	data/governor/governor_run.manifest.json data/governor/governor_fdi_loop.manifest.json \
-	data/ncs/ncs_detection.manifest.json data/replanning/replanning_study.manifest.json
+	data/ncs/ncs_detection.manifest.json data/replanning/replanning_study.manifest.json \
+	data/mpcc/mpcc_testbed.manifest.json
 # Run by `make pipelines` but not compared: SCIP stops one step at its wall-clock time limit, so
 # its bounds there depend on the machine's speed.
 UNVERIFIED_MANIFESTS := data/governor/governor_baselines.manifest.json

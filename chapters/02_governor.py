@@ -162,9 +162,42 @@ claims.add("dual reformulation at least 5x faster than the MPCC route", "our tar
            evidence=speed["mpcc_scholtes"] > 5 > speed["mpcc_snopt"])
 
 # %% [markdown]
-# SNOPT on the exact complementarity is as fast as the dual but stops at worse stationary
-# points; Scholtes' continuation reaches the dual's plans at many times its cost in time. What
-# the certificate says about the plans themselves:
+# ### The MPCC layer away from the governor
+#
+# An MPCC solver that says "success" should say *what kind* of point it returns. Every answer of
+# `ftcbook.mpcc` now carries its stationarity certificate: at the returned point the index sets
+# ($G_i = 0 < H_i$, $H_i = 0 < G_i$, biactive), the multipliers of the tightened program fitted
+# by a conic least-squares problem (Clarabel), and the strongest of strong (S), M-, C- or weak
+# stationarity that holds, with B-stationarity by one LP per branch when few pairs are biactive
+# (`ftcbook.mpcc.stationarity`). Scholtes' relaxation promises C (its limit points are
+# C-stationary), the penalty and exact complementarity promise S; a point below its promise is
+# polished on the branch its multipliers point to, and raised if it stays below. The test bed
+# is 71 problems of Leyffer's MacMPEC collection (63 beyond the eight of the unit tests,
+# transcribed with their published optima into `data/mpcc/macmpec.json`), every route from the
+# collection's start and three others (`pipelines/mpcc_testbed.py`):
+
+# %%
+tb = read_json("data/mpcc/testbed.json", "pipelines")
+show_table(study.mpcc_testbed_rows(tb, read_json("data/mpcc/timing.json", "pipelines")))
+rate = tb["default_rate_from_collection_start"]
+claims.add("no MPCC answer reported as success below its stationarity", "our target (issue 16)",
+           "0", f"{sum(v['non-stationary success'] for v in tb['summary'].values())} of "
+           f"{sum(v['solves'] for v in tb['summary'].values())} solves", "met",
+           evidence=all(v["non-stationary success"] == 0 for v in tb["summary"].values()))
+claims.add("default route reaches the published optimum from the collection's start",
+           "our target (issue 16)", "≥ 90 %", f"{rate['solved']} of {rate['problems']} "
+           f"({100 * rate['rate']:.1f} %); not: {', '.join(rate['not_solved'])}",
+           "met" if rate["rate"] >= 0.9 else "not met", evidence=rate["problems"] >= 33)
+
+# %% [markdown]
+# Where a route beats the published value the collection is wrong, not the route: on ex9.2.5
+# four routes return 5 against the published 6, and enumerating every branch of its pairs gives 5
+# as the global optimum; on bilevel1m and ex9.2.3 the published −55 is not attained by any
+# branch (0 and 5 are), so every route counts as "local" there.
+#
+# Back to the governor: SNOPT on the exact complementarity is as fast as the dual but stops at
+# worse stationary points; Scholtes' continuation reaches the dual's plans at many times its
+# cost in time. What the certificate says about the plans themselves:
 
 # %%
 claims.add("segment exclusion avoids corner cutting", "Sec. 3.2, Fig. 3", "yes",
@@ -241,7 +274,90 @@ print(f"fast instants where (17) fails, i.e. a lost sensor could go unnoticed: p
 assert amb["dual"] < amb["pointwise"] < ideal["violating_instants"] * 3
 
 # %% [markdown]
-# ## 5. The closed loop with faults, driven by the governed references
+# ## 5. Keeping the fast inter-samples out exactly
+#
+# Remark 6's enlargement is a bound on what happens between the slow samples; the thing itself
+# is simpler. With the input held over $N$ fast samples (19), the reference output at the fast
+# instant $aN+\tau+j$, $0<j<N$, is
+# $f^i_{a,j} = \Theta^i\big(A^j\breve x_a + \textstyle\sum_{s<j}A^sB\,\breve u_a\big)
+#   + \Phi^i\,[\breve u_a,\dots,\breve u_a,\breve u_{a+1},\dots]$, whose window holds
+# $\min(\tau, N-j)$ copies of $\breve u_a$ and the rest of $\breve u_{a+1}$: it is *linear in the
+# plan*. So each inter-sample can be kept out of the obstacles the way the dual keeps a segment
+# out — a point with its own separating line $w$ in the polar of the polygon and
+# $w^\top f \ge 1+\text{margin}$ (`ftcbook.governor.fast_samples`). One more thing matters as
+# much as the constraints: where the NLP starts. The dual above starts at the facet-fixed segment
+# QP, which keeps each segment beyond one facet and so pulls the start into a corner; the exact
+# governor (`ftcbook.governor.config.EXACT`) starts at the warm plan itself (the shifted previous
+# plan), with the multipliers of (25) there. What it buys, against the plain dual, the
+# enlargement, and the same exact program started at the QP:
+
+# %%
+ex_s = runs["runs"]["dual_exact"]["summary"]
+qp_s = runs["runs"]["dual_exact_qp"]["summary"]
+print(f"exact inter-samples: certified {ex_s['certified_steps']}/{ex_s['steps']}, cost "
+      f"{ex_s['total_cost']:.2f} (dual {du['total_cost']:.2f}, enlarged {r6['total_cost']:.4g}); "
+      f"started at the facet-fixed QP instead: {qp_s['total_cost']:.2f}")
+claims.add("exact fast-sample exclusion certifies every step", "our target (issue 16)",
+           "200 of 200", f"{ex_s['certified_steps']} of {ex_s['steps']}, "
+           f"{ex_s['failures']} fallbacks", "met",
+           evidence=ex_s["certified_steps"] == ex_s["steps"] == 200 and ex_s["corner_cuts"] == 0)
+excess = ex_s["total_cost"] / du["total_cost"] - 1
+claims.add("…at a total cost within 5 % of the segment dual", "our target (issue 16)", "≤ 5 %",
+           f"{100 * excess:+.1f} % ({ex_s['total_cost']:.1f} vs {du['total_cost']:.1f})",
+           "met" if excess <= 0.05 else "not met")
+
+# %% [markdown]
+# Every step is certified against the exact obstacles, where the enlargement needed a cost three
+# orders of magnitude higher. Part of the remaining excess over the plain dual is the price of the
+# exact constraints, part is the local NLP. SCIP on the same step problems, inter-samples
+# included, tells them apart: on the costliest steps where the exact stage ran, the run's cost
+# against SCIP's global optimum is
+
+# %%
+show_table(study.exact_spot_rows(base, base_t))
+ratios = [sp["run_over_scip"] for sp in base["exact_spot"]]
+assert all(r > 1 - 1e-3 for r in ratios)          # SCIP is the global optimum, up to its gap
+claims.add("exact governor within 1 % of SCIP's optimum on the hard steps", "our target (issue 16)",
+           "≤ 1 %", f"worst {100 * (max(ratios) - 1):.0f} % above SCIP on {len(ratios)} steps",
+           "met" if max(ratios) <= 1.01 else "not met: the NLP stops at another side's local "
+           "optimum", evidence=min(ratios) > 1 - 1e-3)
+
+# %% [markdown]
+# Is it real time? The slow period is $N\Delta = 0.2$ s (the example's $A$ implies
+# $\Delta = 0.1$ s). The benchmark pipeline `bench_governor` runs the turn twice on the same
+# machine: without a limit, and with a budget of one period per step, IPOPT getting what is left
+# as its wall-clock limit and a step that runs out applying the shifted previous plan (planned
+# under the same exclusion, so still certified).
+
+# %%
+bench = read_json("data/governor/bench_governor.json", "bench")
+show_table(study.realtime_rows(bench), fmt={"median ms": ".1f", "p99 ms": ".1f",
+                                             "worst ms": ".0f", "total cost": ".2f"})
+show_table(study.slowest_rows(bench), fmt=".1f")
+rt = bench["runs"]["budget"]
+claims.add("every step within the slow period (0.2 s)", "our target (issue 16)", "200 of 200",
+           f"{rt['within_period']} of {rt['steps']} with the budget (worst "
+           f"{1e3 * rt['max_s']:.0f} ms), {rt['certified_steps']} certified",
+           "met" if rt["within_period"] == rt["steps"] else "not met",
+           evidence=rt["certified_steps"] == rt["steps"])
+
+# %% [markdown]
+# And the test itself. The scan of (25) lists $1\le\lambda$ among the LP's constraints; read
+# that way, $\lambda^* \ge 1$ holds for *every* segment and (26) rejects nothing. Re-solved both
+# ways on the point-wise plan's segments that the certificate found crossing an obstacle:
+
+# %%
+b25 = study.printed_25b_check(design, runs)
+print(f"{b25['crossing']} crossing segments of {b25['segments']}: rejected by λ* > 1 without "
+      f"(25b): {b25['book_rejects']} (largest λ* {b25['book_max_lambda']:.3f}); by (26) with "
+      f"(25b): {b25['printed_rejects']} (smallest λ* {b25['printed_min_lambda']:.3f})")
+claims.add("(25b) 1 ≤ λ among the LP's constraints", "eq. (25)–(26)", "as printed",
+           f"makes (26) vacuous: 0 of {b25['crossing']} crossing segments rejected; without it "
+           f"all {b25['book_rejects']} are", "does not hold; the book drops (25b) and tests λ* > 1",
+           evidence=b25["printed_rejects"] == 0 < b25["crossing"] == b25["book_rejects"])
+
+# %% [markdown]
+# ## 6. The closed loop with faults, driven by the governed references
 #
 # The pipeline `governor_fdi_loop` feeds each fast-rate reference into chapter 1's closed loop
 # (observers, residual tests, switch with its recovery dwell) and loses each sensor in turn —
@@ -271,7 +387,7 @@ claims.add("the governed reference makes FDI exact", "Sec. 3", "at every fast sa
 # ten times more of them than the segment governor; only the enlarged obstacles of Remark 6 leave
 # none — at the price seen above.
 #
-# ## 6. How good are the plans? The global optimum on a few steps
+# ## 7. How good are the plans? The global optimum on a few steps
 #
 # SCIP solves the exact nonconvex step (quadratic cost, segment exclusion written exactly in its
 # polar form) to global optimality; we compare with the MILP (conservative: one shared facet per
@@ -322,7 +438,12 @@ assert len(claims) >= 7
 #   turns a Scholtes point short of its tolerance into an exactly complementary one.
 # - A MILP-seeded dual that reaches the global optimum on the hard steps at MILP-plus-NLP speed.
 #
-# Left open: a Remark 6 design that is certified without the straight-line assumption *and*
-# tracks as well as the dual. Neither enlargement nor an input-rate bound gives it here; the
-# exact alternative would exclude the fast inter-samples themselves, which are linear in the
-# governor's variables (19).
+# - The fast inter-samples kept out exactly (they are linear in the plan): every step of the
+#   turn certified at a modest extra cost, instead of Remark 6's enlargement; SCIP on the same
+#   exact steps, and the governor timed against its slow period with a budget and a certified
+#   fallback.
+#
+# Left open: the exact governor's NLP is local. On the hard steps SCIP finds plans that pass the
+# obstacles on another side at a clearly lower cost (table of section 5), and no start we tried
+# within the slow period finds them; a global choice of sides that fits in 0.2 s (the MILP takes
+# longer at its worst step) is the next thing to build.

@@ -28,6 +28,7 @@ import matplotlib.pyplot as plt
 
 from ftcbook.book import performance as perf
 from ftcbook.book.tables import show_table
+from ftcbook.governor import study as gstudy
 
 # %% [markdown]
 # ## The machine, the versions and how each time was taken
@@ -109,6 +110,20 @@ governor = perf.governor_rows(perf.load("governor programs"),
 show_table(governor, fmt=perf.FORMATS["governor"])
 by_method = {r["method"]: r for r in governor}
 assert by_method["mpcc_scholtes"]["median ms"] > by_method["dual"]["median ms"]
+
+# %% [markdown]
+# Is the recommended governor (exact inter-samples, started at the warm plan) real time? The
+# benchmark `bench_governor` runs the turn twice in one process on this machine, without a limit
+# and with a budget of one slow period (0.2 s) per step, after which a step applies the shifted
+# previous plan. Where the slowest steps spend their time (building the Drake program, IPOPT)
+# is in the second table; the arithmetic of a step's NLP is small beside either.
+
+# %%
+rt = perf.load("governor real time")
+show_table(gstudy.realtime_rows(rt), fmt={"median ms": ".1f", "p99 ms": ".1f", "worst ms": ".0f",
+                                          "total cost": ".2f"})
+show_table(gstudy.slowest_rows(rt), fmt=".1f")
+assert all(r["certified_steps"] == r["steps"] for r in rt["runs"].values())
 
 # %% [markdown]
 # ## Set-point re-planning (chapter 6)

@@ -3,7 +3,7 @@ slow period (governor paper, Sec. 3-4).
 
 The slow period of the example is ``N Delta = 0.2 s`` (``N = 2`` fast samples of 0.1 s, the
 sample time that the example's ``A = [[1, 0.1], [0, 1]]`` implies). Two receding runs of the
-dual route with exact fast-sample exclusion (``GovernorConfig(fast_samples=True)``) over the
+dual route with exact fast-sample exclusion (:data:`ftcbook.governor.config.EXACT`) over the
 turn of ``pipelines/governor_run.py`` (200 slow steps), interleaved on the same machine:
 
 * ``unlimited``: no time budget (the run of ``governor_run``'s ``dual_exact``);
@@ -11,8 +11,8 @@ turn of ``pipelines/governor_run.py`` (200 slow steps), interleaved on the same 
   a step whose budget is spent before an exact plan is found applies the shifted previous plan
   (planned under the same exclusion, so still certified).
 
-Recorded per run: solve time median / p99 / worst, how many steps needed the exact stage, how
-many met the budget, the fallbacks, the certified steps and the total cost (22a), and for the
+Recorded per run: solve time median / p99 / worst, how many steps met the period, the
+fallbacks, the certified steps and the total cost (22a), and for the
 five slowest steps where the time went (segment QPs, NLP build, IPOPT). Wall-clock numbers are
 not reproducible: the output is a timing artifact (``make bench``; not compared by ``make
 verify``).
@@ -23,6 +23,7 @@ verify``).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +32,7 @@ from ftcbook.book.benchmarking import machine_info
 from ftcbook.book.manifest import library_sources, write_json, write_manifest
 from ftcbook.fdi import example as ex
 from ftcbook.fdi.design import paper_design
-from ftcbook.governor.config import GovernorConfig
+from ftcbook.governor.config import EXACT
 from ftcbook.governor.runs import run_governor
 
 STEPS_PER_TURN = 200
@@ -49,7 +50,6 @@ def run_summary(run) -> dict:
         "median_s": float(np.median(t)), "p99_s": float(np.percentile(t, 99)),
         "max_s": float(t.max()),
         "within_period": int((t <= PERIOD).sum()),
-        "exact_stage_steps": sum("exact inter-samples" in r.detail for r in recs),
         "statuses": {s: sum(r.status == s for r in recs) for s in sorted({r.status for r in recs})},
         "certified_steps": sum(r.certified for r in recs),
         "total_cost": float(np.nansum([r.cost for r in recs])),
@@ -66,8 +66,7 @@ def main(argv: list[str] | None = None) -> Path:
     if args.steps < 1:
         raise ValueError(f"--steps must be >= 1; got {args.steps}")
     design = paper_design()
-    configs = {"unlimited": GovernorConfig(fast_samples=True),
-               "budget": GovernorConfig(fast_samples=True, time_budget=PERIOD)}
+    configs = {"unlimited": EXACT, "budget": dataclasses.replace(EXACT, time_budget=PERIOD)}
     out = {"period_s": PERIOD, "machine": machine_info(), "runs": {}}
     for name, cfg in configs.items():
         run = run_governor("dual", args.steps, design, cfg, STEPS_PER_TURN, progress=True)

@@ -18,10 +18,9 @@ Np = 3, 32-facet polygons, margin 1e-2 of :class:`ftcbook.governor.config.Govern
   the targets as the receding run would without a previous plan) and by the MILP-seeded dual, for a
   like-for-like comparison;
 * the exact fast-sample governor (``dual_exact`` of ``pipelines/governor_run.py``, read from its
-  ``runs.json``): at its ``--exact-spot`` costliest steps where the slow-segment plan left an
-  inter-sample inside and the exact NLP ran, the same step problem (state, targets, previous
-  state, input and point, inter-samples included) solved by SCIP, against the cost the receding
-  run reached.
+  ``runs.json``): at its ``--exact-spot`` costliest steps (distinct costs), the same step problem
+  (state, targets, previous state, input and point, inter-samples included) solved by SCIP,
+  against the cost the receding run reached.
 
 Outputs in ``--out``: ``baselines.json`` (costs, statuses, certificates, SCIP bounds and gaps --
 deterministic, an artifact) and ``baselines_timing.json`` (wall-clock solve times, a timing
@@ -42,7 +41,7 @@ from ftcbook.book.manifest import library_sources, read_json, write_json, write_
 from ftcbook.fdi.design import paper_design
 from ftcbook.governor.baseline_runs import BaselineRun, run_baseline
 from ftcbook.governor.baseline_solution import BaselineSolution
-from ftcbook.governor.config import GovernorConfig
+from ftcbook.governor.config import EXACT, GovernorConfig
 from ftcbook.governor.milp import PWLCost
 from ftcbook.governor.milp_dual import solve_milp_dual
 from ftcbook.governor.reference_governor import Governor
@@ -167,13 +166,13 @@ def main(argv: list[str] | None = None) -> Path:
 
 
 def exact_spots(design, runs_path: Path, count: int) -> tuple[list[dict], list[dict]]:
-    """SCIP on the step problems of the ``count`` costliest exact-stage steps of ``dual_exact``
-    (module docstring), with the run's cost at each."""
+    """SCIP on the step problems of the ``count`` costliest steps of ``dual_exact`` (module
+    docstring), with the run's cost at each."""
     recs = read_json(runs_path, "pipelines")["runs"]["dual_exact"]["records"]
-    gov = Governor(design, GovernorConfig(fast_samples=True))
+    gov = Governor(design, EXACT)
     R, Ur = circle_slow_reference(gov.model, steps_per_turn=STEPS_PER_TURN,
                                   T=len(recs) + gov.config.Np)
-    hard = [r for r in recs if r["exact_stage"] and r["step"] > 0]
+    hard = [r for r in recs if r["step"] > 0 and r["u"] is not None]
     chosen: list = []
     for r in sorted(hard, key=lambda r: -r["cost"]):
         if len(chosen) < count and all(abs(r["cost"] - c["cost"]) > 1e-6 * max(1.0, c["cost"])

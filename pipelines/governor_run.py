@@ -29,9 +29,10 @@ of median solve times MPCC / dual over the same steps.
 
 ``dual_exact`` keeps, besides the slow segments, every fast inter-sample of every constrained
 segment out of the obstacles, each as a point with its own separating line
-(``GovernorConfig(fast_samples=True)``, :mod:`ftcbook.governor.fast_samples`): the exact
-alternative to Remark 6's enlargement. Its per-step phases (segment QP, NLP build, IPOPT) are
-recorded in ``timing.json`` for the real-time question.
+(:data:`ftcbook.governor.config.EXACT`, :mod:`ftcbook.governor.fast_samples`): the exact
+alternative to Remark 6's enlargement, its NLP started at the warm plan. ``dual_exact_qp`` is
+the same program started, like ``dual``, at the facet-fixed segment QP. Per-step phases
+(segment QP, NLP build, IPOPT) are recorded in ``timing.json``.
 
 ``dual_rate_limited`` adds the input-rate bound ``|u_{l+1} - u_l| <= RATE_BOUND`` to (22b): the
 rate bound that the a priori curvature bound of Remark 6 would need. It tests whether limiting
@@ -57,7 +58,7 @@ from ftcbook.book.manifest import library_sources, write_json, write_manifest
 from ftcbook.fdi import example as ex
 from ftcbook.fdi.design import paper_design
 from ftcbook.fdi.separation import separation_margins
-from ftcbook.governor.config import GovernorConfig
+from ftcbook.governor.config import EXACT, GovernorConfig
 from ftcbook.governor.curvature import curvature_bound
 from ftcbook.governor.runs import GovernorRun, run_governor
 from ftcbook.governor.slow_model import circle_slow_reference, slow_model
@@ -84,8 +85,7 @@ def record(r) -> dict:
     c = r.certificate
     out = {"step": r.step, "reference": r.reference, "x": r.x, "u": r.u, "cost": r.cost,
            "status": r.status, "solver": r.solver, "certified": r.certified,
-           "polished": r.detail.startswith("polish:"),
-           "exact_stage": "exact inter-samples" in r.detail}
+           "polished": r.detail.startswith("polish:")}
     if c is not None:
         out.update({"corner_cut": c.corner_cut, "fast_margin": c.fast_margin,
                     "dense_margin": c.dense_margin, "lp_lambda": c.lp_lambda,
@@ -134,7 +134,8 @@ def main(argv: list[str] | None = None) -> int:
 
     runs, timing = {}, {}
     configs = {"pointwise": ("pointwise", GovernorConfig()), "dual": ("dual", GovernorConfig()),
-               "dual_exact": ("dual", GovernorConfig(fast_samples=True))}
+               "dual_exact": ("dual", EXACT),
+               "dual_exact_qp": ("dual", GovernorConfig(fast_samples=True))}
     for name, (method, cfg) in configs.items():
         run = run_governor(method, N_STEPS, design, cfg, STEPS_PER_TURN, progress=True)
         s, t = summary(run)

@@ -8,8 +8,7 @@ import pytest
 
 from ftcbook.fdi.design import paper_design
 from ftcbook.fdi.separation import reference_outputs
-from ftcbook.governor.config import GovernorConfig
-from ftcbook.governor.dual import inter_samples_clear, sum_phases
+from ftcbook.governor.config import EXACT, GovernorConfig
 from ftcbook.governor.fast_samples import inter_sample_maps
 from ftcbook.governor.obstacles import Polytope
 from ftcbook.governor.reference_governor import Governor
@@ -71,35 +70,25 @@ def test_step_inter_samples_of_the_previous_segment(design):
 
 def test_exact_governor_certifies_where_the_segment_governor_does_not(design):
     """Up to step 51 (where the segment-only dual cuts a corner by curvature) every step of the
-    exact run is certified against the exact obstacles, and every plan keeps its inter-samples
-    out of the polygons."""
+    exact run is certified against the exact obstacles; started at the warm plan it is also
+    cheaper over these steps than the exact NLP started at the facet-fixed QP."""
     plain = run_governor("dual", 53, design)
-    exact = run_governor("dual", 53, design, GovernorConfig(fast_samples=True))
+    exact = run_governor("dual", 53, design, EXACT)
+    from_qp = run_governor("dual", 53, design, GovernorConfig(fast_samples=True))
     assert not plain.records[51].certified
-    assert all(r.certified for r in exact.records)
-    assert all(r.status == "optimal" for r in exact.records)
-    assert any("exact inter-samples" in r.detail for r in exact.records)
+    for run in (exact, from_qp):
+        assert all(r.certified for r in run.records)
+        assert all(r.status == "optimal" for r in run.records)
     assert all(dict(r.phases)["ipopt solve"] > 0 for r in exact.records)
-
-
-def test_inter_samples_clear_agrees_with_a_direct_check(design):
-    """On random plans, both outcomes occur and each agrees with the gauges computed here."""
-    gov = Governor(design, GovernorConfig(fast_samples=True))
-    R, Ur = circle_slow_reference(gov.model, T=5)
-    p = step_problem(gov, R[0] / 25, R[1:4] / 25, Ur[:3] / 25)   # near the obstacles
-    rng = np.random.default_rng(7)
-    seen = set()
-    for _ in range(60):
-        U = rng.uniform(-3, 3, (3, 2))
-        direct = all(max(p.obstacles[i].H @ f / p.obstacles[i].h) >= p.level
-                     for seg in p.segments() for i, f in p.inter_sample_values(seg, U))
-        assert inter_samples_clear(p, U) == direct
-        seen.add(direct)
-    assert seen == {True, False}
+    cost = {k: sum(r.cost for r in v.records) for k, v in
+            {"plain": plain, "exact": exact, "qp": from_qp}.items()}
+    assert cost["exact"] < cost["qp"]
+    assert cost["exact"] == pytest.approx(cost["plain"], rel=0.1)
 
 
 def test_time_budget_spent_gives_no_plan(design):
-    gov = Governor(design, GovernorConfig(fast_samples=True, time_budget=1e-6))
+    gov = Governor(design, GovernorConfig(fast_samples=True, warm_start="direct",
+                                          time_budget=1e-6))
     R, Ur = circle_slow_reference(gov.model, T=5)
     plan = gov.solve_dual(R[0], R[1:4], Ur[:3])
     assert plan.status == "infeasible" and "time budget" in plan.detail
@@ -107,14 +96,12 @@ def test_time_budget_spent_gives_no_plan(design):
 
 
 @pytest.mark.parametrize("kw", [{"time_budget": -1.0}, {"time_budget": float("nan")},
-                                {"fast_samples": 1}])
+                                {"fast_samples": 1}, {"warm_start": "qp"},
+                                {"nlp_options": (("tol",),)}, {"nlp_options": (("tol", None),)},
+                                {"nlp_options": ((1, 1e-6),)}])
 def test_config_validation(kw):
     with pytest.raises(ValueError):
         GovernorConfig(**kw)
-
-
-def test_sum_phases_adds_by_name():
-    assert sum_phases([(("a", 1.0), ("b", 2.0)), (("a", 0.5),)]) == (("a", 1.5), ("b", 2.0))
 
 
 def test_printed_25b_makes_the_test_vacuous():

@@ -321,7 +321,7 @@ def test_study_rows_on_small_artifacts(design, model):
     base = {k: {"steps": steps} for k in study.BASELINE_LABELS}
     base_t = {k: [{"solve_time": 0.01}, {"solve_time": 0.03}] for k in study.BASELINE_LABELS}
     rows = study.method_rows(runs, timing, base, base_t)
-    assert len(rows) == 9 and rows[4]["method"].endswith("≤ 0.5")
+    assert len(rows) == 11 and rows[6]["method"].endswith("≤ 0.5")
     assert rows[0]["solve time median / p95 / max"] == "2.0 / 2.9 / 3 ms"
     assert (rows[-1]["certified"], rows[-1]["corner cuts"], rows[-1]["failures"],
             rows[-1]["total cost"]) == (1, 1, 1, 3.5)
@@ -331,6 +331,27 @@ def test_study_rows_on_small_artifacts(design, model):
     spot = {"spot": [{"nlp_over_scip": 1.1, "milp_over_scip": 1.2, "milp_dual_over_scip": 1.0}]}
     gaps = study.spot_gaps(spot)
     assert gaps["nlp"] == pytest.approx([0.1]) and gaps["seeded"] == [0.0]
+    base = {"exact_spot": [{"step": 3, "run_cost": 2.2, "scip": {"cost": 2.0, "status": "optimal",
+                                                             "gap": 0.0},
+                            "run_over_scip": 1.1}]}
+    row = study.exact_spot_rows(base, {"exact_spot": [{"scip": {"solve_time": 4.0}}]})[0]
+    assert (row["run / SCIP"], row["SCIP time"]) == ("1.100", "4.0 s")
+    bench = {"period_s": 0.2, "runs": {"budget": {
+        "median_s": 0.05, "p99_s": 0.15, "max_s": 0.19, "within_period": 199, "steps": 200,
+        "statuses": {"optimal": 197, "fallback_shifted": 3}, "certified_steps": 200,
+        "total_cost": 75.0, "slowest": [{"step": 7, "time_s": 0.19,
+                                         "phases": {"ipopt solve": 0.15, "NLP build": 0.02}}]}}}
+    row = study.realtime_rows(bench)[0]
+    assert (row["≤ 0.2 s"], row["fallbacks"], row["worst ms"]) == ("199/200", 3, 190.0)
+    slow = study.slowest_rows(bench, "budget")[0]
+    assert slow == {"step": 7, "total ms": 190.0, "ipopt solve ms": 150.0, "NLP build ms": 20.0}
+    counts = {"solves": 4, "correct": 2, "better than published": 0, "local": 1,
+              "non-stationary success": 0, "failed": 1}
+    tb = {"summary": dict.fromkeys(study.MPCC_ROUTES, counts)}
+    tim = {"per_route": dict.fromkeys(study.MPCC_ROUTES, {"median": 0.0125, "max": 0.5})}
+    rows = study.mpcc_testbed_rows(tb, tim)
+    assert len(rows) == len(study.MPCC_ROUTES) and rows[0]["median / max time"] == "12.5 / 500 ms"
+    assert (rows[-1]["correct"], rows[-1]["failed"]) == (2, 1)
     loop = {"summary": {"dual": {"violating_instants": 4, "trials": 10, "false_alarms": 0,
                                  "missed_where_separated": 0, "missed_where_not_separated": 3,
                                  "max_delay_separated": 1}}}

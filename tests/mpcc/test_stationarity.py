@@ -138,10 +138,27 @@ def test_multipliers_match_ipopt_duals_on_the_tnlp():
     np.testing.assert_allclose(coef, [st.gamma[0], st.nu[1]], atol=1e-6)
 
 
-def test_enumeration_cap_leaves_levels_undetermined():
+def test_enumeration_cap_reads_c_off_the_multipliers():
+    """Beyond the cap B is undetermined and C is read off the W multipliers' signs: at the
+    scholtes3 origin gamma = nu = -1, so C (not M)."""
     st = classify(scholtes3(), [0.0, 0.0], max_biactive_enumeration=0)
-    assert st.kind == "W" and st.b_stationary is None
-    assert np.isnan(st.residuals["C"]) and np.isnan(st.branch_value)
+    assert st.kind == "C" and st.b_stationary is None
+    assert st.residuals["C"] <= 1e-6 and np.isnan(st.residuals["M"])
+    assert np.isnan(st.branch_value)
+    np.testing.assert_allclose([st.gamma[0], st.nu[0]], [-1.0, -1.0], atol=1e-6)
+
+
+def test_many_self_complementary_pairs_are_c_stationary():
+    """Ten pairs y_i _|_ y_i (as in MacMPEC qpec2) and f = -2 sum y at y = 0: only gamma_i + nu_i
+    = -2 is fixed; the least-norm split gamma = nu = -1 shows C beyond the enumeration cap."""
+    mp = MPCC()
+    y = mp.prog.NewContinuousVariables(10, "y")
+    mp.prog.AddLinearCost(-2.0 * np.sum(y))
+    mp.add_complementarity(y, y)
+    st = classify(mp, np.zeros(10))
+    assert st.n_I0 == 10 and st.kind == "C" and st.b_stationary is None
+    np.testing.assert_allclose(st.gamma, -np.ones(10), atol=1e-6)
+    np.testing.assert_allclose(st.nu, -np.ones(10), atol=1e-6)
 
 
 # -- the routes keep their promises -----------------------------------------------------------

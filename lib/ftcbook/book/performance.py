@@ -55,6 +55,10 @@ BENCHMARKS = {
     "governor MILP baselines": Benchmark(
         "data/governor/baselines_timing.json", "data/governor/governor_baselines.manifest.json",
         "pipelines", "one solve per step, statistics over the steps"),
+    "governor real time": Benchmark(
+        "data/governor/bench_governor.json", "data/governor/bench_governor.manifest.json",
+        "bench", "one solve per step with and without the 0.2 s budget, statistics over the "
+        "steps"),
     "re-planning outer loop": Benchmark(
         "data/replanning/timing.json", "data/replanning/replanning_study.manifest.json",
         "pipelines", "one run per method (receding horizon: median step), "
@@ -154,7 +158,8 @@ def governor_rows(timing: dict[str, Any], baselines: dict[str, Any]) -> list[dic
                 "median / dual's": median / dual}
 
     rows = [row(k, st["median"], st["p95"], st["max"])
-            for k in ("pointwise", "dual", "mpcc_scholtes", "mpcc_snopt")
+            for k in ("pointwise", "dual", "dual_exact", "dual_exact_qp", "mpcc_scholtes",
+                      "mpcc_snopt")
             for st in [timing[k]["solve_time"]]]
     rows += [row(k, st["median"], None, st["max"])
              for k in ("milp", "milp_dual") for st in [baselines[f"{k}_summary"]]]

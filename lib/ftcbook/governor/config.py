@@ -74,6 +74,14 @@ class GovernorConfig:
         Also keep the fast inter-samples of every constrained segment out of the obstacles, each
         as a point with its own separating line (:mod:`ftcbook.governor.fast_samples`): exact
         where Remark 6 enlarges.
+    warm_start : {'segment_qp', 'direct'}
+        Start of the dual NLP: the facet-fixed segment QP solved from the warm plan (its plan is
+        feasible, but one facet per segment pulls it into a conservative corner), or the warm
+        plan itself with the LP (25) multipliers at it (the QP is then solved only as the
+        fallback of a failed NLP).
+    nlp_options : tuple of (str, value)
+        Extra options of the dual NLP's solver, over :func:`ftcbook.governor.program.ipopt_options`
+        (e.g. ``(("tol", 1e-6),)``).
     time_budget : float or None
         Wall-clock seconds one step of the dual route may take (the slow period for real time);
         IPOPT gets what is left as ``max_wall_time``, and a step whose budget is spent before an
@@ -104,6 +112,8 @@ class GovernorConfig:
     mpcc_tol: float = 1e-6
     fast_samples: bool = False
     time_budget: float | None = None
+    warm_start: str = "segment_qp"
+    nlp_options: tuple[tuple[str, float | int | str], ...] = ()
 
     def __post_init__(self) -> None:
         integer(self.N, "N", 1)
@@ -133,10 +143,24 @@ class GovernorConfig:
                              f"{self.mpcc_sigma_min}, {self.mpcc_sigma0}")
         in_interval(self.mpcc_shrink, "mpcc_shrink", 0, 1, (False, False))
         in_interval(self.mpcc_tol, "mpcc_tol", 0, 1, (False, False))
+        choice(self.warm_start, ("segment_qp", "direct"), "warm_start")
+        for entry in self.nlp_options:
+            if (not isinstance(entry, tuple) or len(entry) != 2 or not isinstance(entry[0], str)
+                    or not isinstance(entry[1], (int, float, str)) or isinstance(entry[1], bool)):
+                raise ValueError(f"nlp_options must be (name, number or string) pairs; got "
+                                 f"{entry!r}")
         if self.time_budget is not None:
             positive(self.time_budget, "time_budget")
         if not isinstance(self.fast_samples, bool):
             raise ValueError(f"fast_samples must be a bool; got {self.fast_samples!r}")
+
+
+EXACT = GovernorConfig(fast_samples=True, warm_start="direct",
+                      nlp_options=(("tol", 1e-6), ("mu_strategy", "adaptive")))
+"""The book's recommended governor: the fast inter-samples kept out exactly, the NLP started
+at the warm plan, IPOPT to ``tol = 1e-6`` with the adaptive barrier update (the tolerance that
+keeps every step of the turn within the slow period; the certificate's margin 1e-2 is far
+above it)."""
 
 
 @dataclass(frozen=True)

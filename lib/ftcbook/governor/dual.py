@@ -35,6 +35,7 @@ from ftcbook.governor.program import (
     ipopt_options,
     lifted_program,
     quiet_symbolic,
+    warm_start,
 )
 from ftcbook.governor.segment_lp import segment_dual_lp
 from ftcbook.governor.step import StepProblem
@@ -43,38 +44,13 @@ from ftcbook.governor.step import StepProblem
 @quiet_symbolic
 def dual_plan(step: StepProblem, config: GovernorConfig, vertices: Sequence[NDArray],
               U_warm: ArrayLike | None = None) -> Plan:
-    """Governor (22) with the segment exclusion (23) via the dual of (25) (NLP, bilinear).
+    """Governor (22) with the segment exclusion (23) via the dual of (25) (NLP, bilinear), and
+    with ``step.fast`` every fast inter-sample kept out too (:func:`add_inter_sample_rows`).
 
-    Without ``step.fast``: one NLP (:func:`dual_nlp`) from ``U_warm``. With ``step.fast`` (the
-    fast inter-samples kept out too) first the NLP of the slow segments alone; if its plan keeps
-    every inter-sample beyond the level ``1 + margin``, that plan is the answer (the added
-    constraints are inactive there, so it is also a local solution of the exact program);
-    otherwise the exact NLP from that plan and from ``U_warm``, the cheapest success kept (else
-    the segment QP of the exact program, else ``'infeasible'``). ``solve_time`` covers all.
+    One NLP from ``U_warm`` (:func:`dual_nlp`; its start is ``config.warm_start``), within
+    ``config.time_budget`` if one is set.
     """
-    t0 = time.perf_counter()
-    if not step.fast:
-        return dual_nlp(step, config, vertices, U_warm, t0)
-    first = dual_nlp(dataclasses.replace(step, fast=()), config, vertices, U_warm, t0)
-    tc = time.perf_counter()
-    clear = first.status == "optimal" and inter_samples_clear(step, first.U)
-    check = ("inter-sample check", time.perf_counter() - tc)
-    if clear:
-        return dataclasses.replace(first, detail=f"{first.detail}; inter-samples clear",
-                                   solve_time=time.perf_counter() - t0,
-                                   phases=first.phases + (check,))
-    starts = ([first.U] if first.success else []) + [U_warm]
-    plans = []
-    for s in starts:
-        if plans and _budget_left(config, t0) <= 0:
-            break
-        plans.append(dual_nlp(step, config, vertices, s, t0))
-    best = min(plans, key=lambda p: (p.status != "optimal", not p.success,
-                                     p.cost if p.success else np.inf))
-    phases = [first.phases, (check,)] + [p.phases for p in plans]
-    return dataclasses.replace(best, solve_time=time.perf_counter() - t0,
-                               detail=f"{best.detail}; exact inter-samples, {len(plans)} start(s)",
-                               phases=sum_phases(phases))
+    return dual_nlp(step, config, vertices, U_warm, time.perf_counter())
 
 
 def _budget_left(config: GovernorConfig, t0: float) -> float:
@@ -84,42 +60,22 @@ def _budget_left(config: GovernorConfig, t0: float) -> float:
     return config.time_budget - (time.perf_counter() - t0)
 
 
-def sum_phases(parts: Sequence[tuple[tuple[str, float], ...]]) -> tuple[tuple[str, float], ...]:
-    """The ``(name, seconds)`` phases of several solves, summed by name (first-seen order)."""
-    total: dict[str, float] = {}
-    for part in parts:
-        for name, sec in part:
-            total[name] = total.get(name, 0.0) + sec
-    return tuple(total.items())
-
-
-def inter_samples_clear(step: StepProblem, U: ArrayLike) -> bool:
-    """Whether every fast inter-sample of the plan ``U`` in the constrained segments lies beyond
-    the level ``1 + margin`` of its obstacle (some facet with ``H_j f >= (1 + margin) h_j``)."""
-    for seg in step.segments():
-        for i, f in step.inter_sample_values(seg, U):
-            P = step.obstacles[i]
-            if float(np.max(P.H @ f / P.h)) < step.level:
-                return False
-    return True
-
-
 @quiet_symbolic
 def dual_nlp(step: StepProblem, config: GovernorConfig, vertices: Sequence[NDArray],
              U_warm: ArrayLike | None, t0: float) -> Plan:
     """One NLP of :func:`dual_plan` (times counted from ``t0``).
 
-    Warm start: the facet-fixed segment QP from ``U_warm`` (default ``r_u``); if it fails, the
-    point-wise plan. Multipliers: LP (25) duals at the warm start. ``vertices`` are those of
-    ``step.obstacles`` (the polar form). The NLP result is used only when the solver reports
-    success; otherwise the segment-QP plan (status ``'segment_qp'``) or ``'infeasible'``.
+    Start (``config.warm_start``): ``'segment_qp'``, the facet-fixed segment QP from ``U_warm``
+    (default ``r_u``), or if it fails the point-wise plan; ``'direct'``, ``U_warm`` itself.
+    Multipliers: LP (25) duals at the start. ``vertices`` are those of ``step.obstacles`` (the
+    polar form). The NLP result is used only when the solver reports success; otherwise the
+    segment-QP plan (status ``'segment_qp'``) or ``'infeasible'``.
     """
     tq = time.perf_counter()
-    Uw, segs, qp = segment_qp(step, config, U_warm)
-    start = qp.U
-    if start is None:
-        pw, _ = facet_qp(step, config, Uw, point_pairs(step))
-        start = pw.U if pw.U is not None else Uw
+    if config.warm_start == "direct":
+        start, segs, qp = warm_start(step, U_warm), step.segments(), None
+    else:
+        start, segs, qp = _qp_start(step, config, U_warm)
     tb = time.perf_counter()
     prog, U, XI, xi_w, init_pairs, states = lifted_program(step, start)
     for a, b in segs:
@@ -130,6 +86,8 @@ def dual_nlp(step: StepProblem, config: GovernorConfig, vertices: Sequence[NDArr
     name = config.nlp_solver
     solver = IpoptSolver() if name == "ipopt" else SnoptSolver()
     opts = ipopt_options() if name == "ipopt" else SolverOptions()
+    for key, value in config.nlp_options:
+        opts.SetOption(solver.solver_id(), key, value)
     init = initial_vector(prog, init_pairs)
     left = _budget_left(config, t0)
     if left <= 0:
@@ -149,8 +107,29 @@ def dual_nlp(step: StepProblem, config: GovernorConfig, vertices: Sequence[NDArr
         plan = solved_plan(step, res.GetSolution(U), te - t0, name,
                            str(res.get_solution_result()))
     else:
-        plan = segment_qp_fallback(qp, te - t0, name, str(res.get_solution_result()))
+        if qp is None and _budget_left(config, t0) <= 0:   # no time for the fallback QP
+            return dataclasses.replace(
+                Plan("infeasible", None, None, np.nan, te - t0, name,
+                     f"{name}: {res.get_solution_result()} within the time budget"),
+                phases=phases)
+        if qp is None:
+            qp = segment_qp(step, config, U_warm)[2]
+            phases += (("fallback QP", time.perf_counter() - te),)
+        plan = segment_qp_fallback(qp, time.perf_counter() - t0, name,
+                                   str(res.get_solution_result()))
     return dataclasses.replace(plan, phases=phases)
+
+
+def _qp_start(step: StepProblem, config: GovernorConfig,
+              U_warm: ArrayLike | None) -> tuple[NDArray, list[tuple[int, int]], Plan]:
+    """The ``'segment_qp'`` start of :func:`dual_nlp`: the segment QP's plan from ``U_warm``
+    (else the point-wise plan, else ``U_warm``), the segments, and the QP's own plan."""
+    Uw, segs, qp = segment_qp(step, config, U_warm)
+    start = qp.U
+    if start is None:
+        pw, _ = facet_qp(step, config, Uw, point_pairs(step))
+        start = pw.U if pw.U is not None else Uw
+    return start, segs, qp
 
 
 def add_inter_sample_rows(prog: MathematicalProgram, step: StepProblem, vertices: Sequence[NDArray],

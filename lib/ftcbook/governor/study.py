@@ -18,6 +18,8 @@ from ftcbook.governor.slow_model import SlowModel, held_window_error
 RUN_LABELS = {
     "pointwise": "point-wise",
     "dual": "dual",
+    "dual_exact": "dual, fast inter-samples kept out exactly (started at the warm plan)",
+    "dual_exact_qp": "the same, started at the facet-fixed QP",
     "dual_remark6": "dual, obstacles enlarged by 0.05 (Remark 6)",
     "dual_remark6_max": "dual, enlarged by the measured deviation (Remark 6)",
     "dual_rate_limited": "dual with the rate bound \\|Δū\\| ≤ {rate_bound}",
@@ -131,6 +133,60 @@ def spot_gaps(base: dict) -> dict[str, list[float]]:
     the spot steps (``'nlp'``, ``'milp'``, ``'seeded'``)."""
     keys = {"nlp": "nlp_over_scip", "milp": "milp_over_scip", "seeded": "milp_dual_over_scip"}
     return {k: [sp[v] - 1 for sp in base["spot"]] for k, v in keys.items()}
+
+
+def exact_spot_rows(base: dict, base_t: dict) -> list[dict]:
+    """The costliest steps of the exact fast-sample run that needed its exact stage, each step
+    problem solved by SCIP with the inter-samples: the run's cost against SCIP's."""
+    rows = []
+    for sp, tm in zip(base["exact_spot"], base_t["exact_spot"], strict=True):
+        sc = sp["scip"]
+        rows.append({"step": sp["step"], "receding run's cost": f"{sp['run_cost']:.4f}",
+                     "SCIP cost": f"{sc['cost']:.4f}",
+                     "SCIP status (gap)": f"{sc['status']} ({sc['gap']:.1e})",
+                     "run / SCIP": f"{sp['run_over_scip']:.3f}",
+                     "SCIP time": f"{tm['scip']['solve_time']:.1f} s"})
+    return rows
+
+
+def realtime_rows(bench: dict) -> list[dict]:
+    """Per run of ``pipelines/bench_governor.py``: per-step solve times against the slow period,
+    the steps that met it or fell back, the certified steps and the cost (22a)."""
+    rows = []
+    for name, s in bench["runs"].items():
+        rows.append({"run": name, "median ms": 1e3 * s["median_s"], "p99 ms": 1e3 * s["p99_s"],
+                     "worst ms": 1e3 * s["max_s"],
+                     f"≤ {bench['period_s']:g} s": f"{s['within_period']}/{s['steps']}",
+                     "fallbacks": s["steps"] - s["statuses"].get("optimal", 0),
+                     "certified": s["certified_steps"], "total cost": s["total_cost"]})
+    return rows
+
+
+def slowest_rows(bench: dict, run: str = "unlimited") -> list[dict]:
+    """Where the slowest steps of one bench run spent their time (ms per phase)."""
+    return [{"step": w["step"], "total ms": 1e3 * w["time_s"],
+             **{f"{k} ms": 1e3 * v for k, v in w["phases"].items()}}
+            for w in bench["runs"][run]["slowest"]]
+
+
+MPCC_ROUTES = {"scholtes_ipopt": "Scholtes, IPOPT", "scholtes_snopt": "Scholtes, SNOPT",
+               "penalty_ipopt": "exact penalty, IPOPT", "penalty_snopt": "exact penalty, SNOPT",
+               "snopt_lcc": "exact complementarity, SNOPT", "default": "default (solve_mpcc)"}
+"""Rows of :func:`mpcc_testbed_rows` (routes of ``pipelines/mpcc_testbed.py``)."""
+
+
+def mpcc_testbed_rows(testbed: dict, timing: dict) -> list[dict]:
+    """Per route of the MacMPEC test bed: correct / better than published / local /
+    non-stationary success / failed over all problems and starts, and median / largest time."""
+    rows = []
+    for key, label in MPCC_ROUTES.items():
+        c, t = testbed["summary"][key], timing["per_route"][key]
+        rows.append({"route": label, "solves": c["solves"], "correct": c["correct"],
+                     "better than published": c["better than published"], "local": c["local"],
+                     "non-stationary success": c["non-stationary success"],
+                     "failed": c["failed"],
+                     "median / max time": f"{1e3 * t['median']:.1f} / {1e3 * t['max']:.0f} ms"})
+    return rows
 
 
 def printed_25b_check(design: FDIDesign, runs: dict, method: str = "pointwise") -> dict:

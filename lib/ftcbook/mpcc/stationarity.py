@@ -194,6 +194,22 @@ def _search_c_m(res: Residual, cols: _Columns, tol: float, residuals: dict[str, 
     return ("M", y_m) if holds else ("C", y_c)
 
 
+def _signs_of(y: NDArray[np.float64], biactive: list[tuple[int, int]], tol: float) -> str:
+    """``'M'``, ``'C'`` or ``'W'``: what the W multipliers ``y`` found already show on the
+    biactive pairs (no search: a sufficient test, used beyond the enumeration limit).
+
+    C needs ``gamma_i nu_i >= 0`` on every biactive pair, M in addition ``gamma_i nu_i = 0`` or
+    both positive; entries within ``tol max(1, |y|_inf)`` of zero count as zero.
+    """
+    eps = tol * max(1.0, float(np.max(np.abs(y))) if y.size else 1.0)
+    g = np.array([y[jg] for jg, _ in biactive])
+    h = np.array([y[jh] for _, jh in biactive])
+    zero = (np.abs(g) <= eps) | (np.abs(h) <= eps)
+    if not np.all(zero | (g * h > 0)):
+        return "W"
+    return "M" if np.all(zero | ((g > 0) & (h > 0))) else "C"
+
+
 def classify(problem: MPCC, x: ArrayLike, tol: float = 1e-6, *,
              max_biactive_enumeration: int = 8,
              active_tol: float | None = None) -> Stationarity:
@@ -202,9 +218,10 @@ def classify(problem: MPCC, x: ArrayLike, tol: float = 1e-6, *,
     S is one QP; when it fails, W (no sign condition on ``I_0``) is one more, and C and M are a
     branch and bound over the sign pieces of the biactive pairs
     (:func:`~ftcbook.mpcc.multipliers.search_pieces`); B-stationarity is one LP per branch of
-    ``I_0`` (``2^|I_0|`` LPs). With more than ``max_biactive_enumeration`` biactive pairs, M, C
-    and B are left undetermined (residual NaN, ``b_stationary`` None) and ``kind`` is S or
-    the weaker W. The point should be feasible and complementary (that is not checked here): in
+    ``I_0`` (``2^|I_0|`` LPs). With more than ``max_biactive_enumeration`` biactive pairs B is
+    left undetermined (``b_stationary`` None) and M and C are read off the signs of the W
+    multipliers found (:func:`_signs_of`: sufficient, so a point reported W there may still be
+    C or M). The point should be feasible and complementary (that is not checked here): in
     each pair the smaller member counts as zero, the other too when it is at most
     ``active_tol``.
 
@@ -255,6 +272,10 @@ def classify(problem: MPCC, x: ArrayLike, tol: float = 1e-6, *,
         kind, y_best = "W", y_w
         if len(cols.biactive) <= cap:
             kind, y_best = _search_c_m(res, cols, tol, residuals, y_w)
+        else:
+            kind = _signs_of(y_w, cols.biactive, tol)
+            for level in ("C", "M")[:("W", "C", "M").index(kind)]:
+                residuals[level] = rho_w
     elif not math.isnan(rho_w):                   # W fails: so do C and M
         residuals["C"] = residuals["M"] = rho_w
     value = _branch_value(cols, lin) if len(cols.biactive) <= cap else None
