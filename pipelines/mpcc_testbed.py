@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ftcbook.book.manifest import library_sources, write_json, write_manifest
+from ftcbook.book.manifest import library_sources, record_input, write_json, write_manifest
 from ftcbook.mpcc.certify import PROMISES, STATIONARITY_TOL
 from ftcbook.mpcc.collection import build, load_collection, starts
 from ftcbook.mpcc.penalty import solve_penalty
@@ -54,7 +54,6 @@ from ftcbook.mpcc.stationarity import LEVELS
 
 ROOT = Path(__file__).resolve().parents[1]
 COLLECTION = ROOT / "data" / "mpcc" / "macmpec.json"
-INPUTS = [Path(__file__), COLLECTION]
 SEED = 16
 N_OTHER_STARTS = 3
 TIME_LIMIT = 300.0
@@ -124,7 +123,7 @@ def solve_one(task: tuple[str, str, int, list[float]]) -> tuple[dict, float]:
     return rec, wall
 
 
-SPECS = load_collection(COLLECTION)
+SPECS = load_collection(record_input(COLLECTION))
 
 
 def summary(records: list[dict], walls: list[float]) -> tuple[dict, dict]:
@@ -193,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         "per_route": times, "total_seconds": time.perf_counter() - t0, "jobs": args.jobs,
         "per_solve": [{"problem": r["problem"], "route": r["route"], "start": r["start"],
                        "wall": w} for r, w in zip(records, walls, strict=True)]})
-    write_manifest(args.out, "mpcc_testbed", inputs=[*INPUTS, *library_sources()],
+    write_manifest(args.out, "mpcc_testbed", inputs=[Path(__file__), *library_sources()],
                    artifacts=[art], seed=SEED, timing=[tim])
     print_table(counts, times, rate)
     print(f"better than published: {better}")

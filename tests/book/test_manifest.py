@@ -76,6 +76,23 @@ def test_inputs_are_computed_from_the_script_and_the_artifacts_read(tmp_path, no
     assert manifest.stale_inputs(out / "demo.manifest.json") == [f"input {up.resolve()} changed"]
 
 
+def test_recorded_data_file_is_an_input_and_makes_the_manifest_stale(tmp_path, no_reads):
+    script = tmp_path / "pipe.py"
+    script.write_text("x = 1\n")
+    data = tmp_path / "collection.json"
+    data.write_text('{"problems": []}')
+    assert manifest.record_input(data) == data
+    out = tmp_path / "out"
+    art = manifest.write_json(out / "r.json", {"y": 2})
+    m = manifest.write_manifest(out, "demo", [script], [art], seed=None)
+    assert json.loads(m.read_text())["inputs"][str(data.resolve())] == manifest.sha256(data)
+    assert manifest.stale_inputs(m) == []
+    data.write_text('{"problems": [1]}')
+    assert manifest.stale_inputs(m) == [f"input {data.resolve()} changed"]
+    with pytest.raises(FileNotFoundError):
+        manifest.record_input(tmp_path / "missing.json")
+
+
 def test_read_json_checks_the_listing_manifest(tmp_path, no_reads):
     src = tmp_path / "s.py"
     src.write_text("")

@@ -132,6 +132,23 @@ def read_json(path: str | Path, make_target: str) -> Any:
     return json.loads(data)
 
 
+def record_input(path: str | Path) -> Path:
+    """Remember a data file that is not an artifact (e.g. a transcribed collection) as read now,
+    with its SHA-256, so that :func:`write_manifest` records it among the inputs; returns the
+    path, for the reader.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file is missing.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} is not a file")
+    _READS[path.resolve()] = sha256(path)
+    return path
+
+
 def recorded_reads() -> dict[Path, str]:
     """The artifacts :func:`read_json` read in this process and their SHA-256 (a copy)."""
     return dict(_READS)
