@@ -135,8 +135,12 @@ show_table([[c.number, f"**[{c.title}]({c.stem}.html)**<br>{c.summary}",
 #   Point-wise exclusion cuts corners; segment exclusion through the dual of the inner LP (25)
 #   removes every straight corner cut with no complementarity and is far faster than the paper's
 #   MPCC route under Scholtes' relaxation. What remains is Remark 6's curvature: enlarging the
-#   obstacles certifies every step but at a large cost. A design both certified and cheap is
-#   left open.
+#   obstacles certifies every step but at a large cost; keeping the fast inter-samples out
+#   exactly (they are linear in the plan), with the NLP started at the warm plan, certifies every
+#   step of the turn at a few per cent more cost, matches SCIP's global optimum on the hard
+#   steps and solves each step within the slow period on this machine. Read as printed, (25b)
+#   would make the test (26) vacuous. The MPCC layer now certifies the stationarity of every
+#   answer, on 71 MacMPEC problems.
 # - **[3](03_ncs_observer.html)** The printed $\Phi$ is $e^{A}$, but the sampled input,
 #   disturbance and fault matrices come from an entry-wise exponential, not a zero-order hold.
 #   The published gain leaves an observer mode at 2: the estimate diverges while the residual
@@ -240,10 +244,11 @@ show_table(notation)
 # `python -m ftcbook.book.manifest stale <manifest>` about every manifest every time (file times
 # say nothing on a fresh clone; the hashes do). A pipeline re-runs when an input or the package
 # versions changed, when its import graph now reaches a file the manifest lacks, or when one of
-# its artifacts is missing or edited; the one ordering rule (the governor's FDI loop reads the
-# governed references) is tested against the computed dependencies. The other way round, a
-# chapter's `read_json` refuses an artifact that does not match its manifest and names the
-# `make` target that repairs it, so a hand-edited or half-written result never reaches a page.
+# its artifacts is missing or edited; the two ordering rules (the governor's FDI loop and its
+# baselines read the governed references) are tested against the computed dependencies. The
+# other way round, a chapter's `read_json` refuses an artifact that does not match its
+# manifest and names the `make` target that repairs it, so a hand-edited or half-written result
+# never reaches a page.
 # Campaign chunks kept for resuming carry a SHA-256 of their payload: a damaged chunk is
 # recomputed and counted, never loaded.
 #

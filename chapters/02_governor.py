@@ -119,8 +119,8 @@ claims.add("the ideal circle needs governing", "Sec. 4, Fig. 3", "implied",
 # - **SCIP** (baseline): the exact nonconvex step solved to global optimality, on a few steps.
 #
 # - **MPCC** (27), the paper's route: each inner LP replaced by its KKT system (306
-#   complementarity pairs a step), solved through the `ftcbook.mpcc` layer (checked on eight
-#   MacMPEC problems) by the Scholtes relaxation under IPOPT and by SNOPT with Drake's native
+#   complementarity pairs a step), solved through the `ftcbook.mpcc` layer (tested on 71
+#   MacMPEC problems, below) by the Scholtes relaxation under IPOPT and by SNOPT with Drake's native
 #   complementarity constraint (IPOPT refuses that constraint). Both run over the whole turn;
 #   every plan is re-checked by the LP (25). When the last relaxed NLP leaves a complementarity
 #   residual above the tolerance, one more NLP with the smaller member of every pair fixed at
@@ -308,17 +308,19 @@ claims.add("…at a total cost within 5 % of the segment dual", "our target (iss
 
 # %% [markdown]
 # Every step is certified against the exact obstacles, where the enlargement needed a cost three
-# orders of magnitude higher. Part of the remaining excess over the plain dual is the price of the
-# exact constraints, part is the local NLP. SCIP on the same step problems, inter-samples
-# included, tells them apart: on the costliest steps where the exact stage ran, the run's cost
-# against SCIP's global optimum is
+# orders of magnitude higher, and the start matters as much as the constraints: from the
+# facet-fixed QP the same exact program ends far more expensive. Is the small excess over the
+# (uncertified) plain dual the price of the exact constraints, or a local optimum? SCIP on the
+# same step problems, inter-samples included, answers: on the costliest steps of the turn, the
+# receding run's cost against SCIP's global optimum is
 
 # %%
 show_table(study.exact_spot_rows(base, base_t))
 ratios = [sp["run_over_scip"] for sp in base["exact_spot"]]
 assert all(r > 1 - 1e-3 for r in ratios)          # SCIP is the global optimum, up to its gap
 claims.add("exact governor within 1 % of SCIP's optimum on the hard steps", "our target (issue 16)",
-           "≤ 1 %", f"worst {100 * (max(ratios) - 1):.0f} % above SCIP on {len(ratios)} steps",
+           "≤ 1 %", f"worst {100 * (max(ratios) - 1):.3f} % above SCIP on {len(ratios)} steps, "
+           "no seed",
            "met" if max(ratios) <= 1.01 else "not met: the NLP stops at another side's local "
            "optimum", evidence=min(ratios) > 1 - 1e-3)
 
@@ -336,7 +338,7 @@ show_table(study.realtime_rows(bench), fmt={"median ms": ".1f", "p99 ms": ".1f",
 show_table(study.slowest_rows(bench), fmt=".1f")
 rt = bench["runs"]["budget"]
 claims.add("every step within the slow period (0.2 s)", "our target (issue 16)", "200 of 200",
-           f"{rt['within_period']} of {rt['steps']} with the budget (worst "
+           f"{rt['within_period']} of {rt['steps']} with the budget, on this machine (worst "
            f"{1e3 * rt['max_s']:.0f} ms), {rt['certified_steps']} certified",
            "met" if rt["within_period"] == rt["steps"] else "not met",
            evidence=rt["certified_steps"] == rt["steps"])
@@ -380,12 +382,19 @@ claims.add("the governed reference makes FDI exact", "Sec. 3", "at every fast sa
            evidence=all(c["false_alarms"] == 0 and c["missed_where_separated"] == 0
                         and c["max_delay_separated"] <= ex.TAU - 1 for c in summ.values())
            and miss["dual"] < miss["pointwise"] < miss["ideal"])
+ex_l = summ["dual_exact"]
+claims.add("…and with the exact governor, everywhere", "Sec. 3 (issue 16)", "at every fast sample",
+           f"(17) fails at {ex_l['violating_instants']} instants; {ex_l['missed_detections']} "
+           f"misses, {ex_l['false_alarms']} false alarms in {ex_l['trials']} trials", "holds",
+           evidence=ex_l["violating_instants"] == ex_l["missed_detections"] == 0
+           and ex_l["false_alarms"] == 0 and ex_l["trials"] > 0)
 
 # %% [markdown]
 # Every miss is an *ambiguous* residual: one that lies in both the healthy and the faulty set,
 # which is exactly what the obstacles were meant to prevent. The point-wise governor leaves
-# ten times more of them than the segment governor; only the enlarged obstacles of Remark 6 leave
-# none — at the price seen above.
+# ten times more of them than the segment governor; the enlarged obstacles of Remark 6 leave
+# none at the price seen above, and so does the exact governor of section 5, at a few per cent
+# of extra cost.
 #
 # ## 7. How good are the plans? The global optimum on a few steps
 #
@@ -443,7 +452,6 @@ assert len(claims) >= 7
 #   exact steps, and the governor timed against its slow period with a budget and a certified
 #   fallback.
 #
-# Left open: the exact governor's NLP is local. On the hard steps SCIP finds plans that pass the
-# obstacles on another side at a clearly lower cost (table of section 5), and no start we tried
-# within the slow period finds them; a global choice of sides that fits in 0.2 s (the MILP takes
-# longer at its worst step) is the next thing to build.
+# Left open: the exact governor's NLP is local, and the global optimum is checked by SCIP only on
+# a few hard steps, not on every step of the turn; the plain dual started at the facet-fixed QP
+# (the paper's comparison runs) keeps its local optima, which the MILP seed cures.
