@@ -69,14 +69,15 @@ def test_dynamics_and_invariant_set_rows():
 
 def test_governor_rows_are_ratios_to_the_dual_median():
     st = {"median": 0.1, "p95": 0.2, "max": 0.4}
-    timing = {k: {"solve_time": dict(st)} for k in ("pointwise", "dual", "mpcc_snopt")}
+    timing = {k: {"solve_time": dict(st)}
+              for k in ("pointwise", "dual", "dual_exact", "dual_exact_qp", "mpcc_snopt")}
     timing["mpcc_scholtes"] = {"solve_time": {"median": 0.5, "p95": 1.0, "max": 2.0}}
     baselines = {"milp_summary": {"median": 0.3, "max": 0.6},
                  "milp_dual_summary": {"median": 0.2, "max": 0.9},
                  "spot": [{"step": 7, "scip": {"solve_time": 4.0}}]}
     rows = {r["method"]: r for r in perf.governor_rows(timing, baselines)}
-    assert list(rows) == ["pointwise", "dual", "mpcc_scholtes", "mpcc_snopt", "milp",
-                          "milp_dual", "SCIP, step 7"]
+    assert list(rows) == ["pointwise", "dual", "dual_exact", "dual_exact_qp", "mpcc_scholtes",
+                          "mpcc_snopt", "milp", "milp_dual", "SCIP, step 7"]
     assert rows["dual"]["median / dual's"] == 1.0
     assert rows["mpcc_scholtes"]["median / dual's"] == pytest.approx(5.0)
     assert rows["mpcc_scholtes"]["p95 ms"] == pytest.approx(1000.0)

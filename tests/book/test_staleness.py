@@ -52,8 +52,14 @@ def tree(tmp_path_factory):
             timing = [mf.write_json(folder / n, {"timing": n}) for n in man["timing"]]
             mf.clear_reads()
             for name in man["inputs"]:
-                if not name.endswith(".py") and (ROOT / name).exists():
+                if name.endswith(".py") or not (ROOT / name).exists():
+                    continue
+                if mf.listing_manifests(ROOT / name):
                     mf.read_json(root / name, "pipelines")      # the artifacts it reads
+                else:                                           # a data file (record_input)
+                    (root / name).parent.mkdir(parents=True, exist_ok=True)
+                    shutil.copy2(ROOT / name, root / name)
+                    mf.record_input(root / name)
             done[key] = mf.write_manifest(folder, man["pipeline"],
                                           [root / n for n in scripts_of(man)], arts,
                                           seed=man["seed"], timing=timing, root=root)

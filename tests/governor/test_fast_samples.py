@@ -3,6 +3,8 @@ the governor that keeps them out, its time budget, and the printed (25b)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -114,3 +116,27 @@ def test_printed_25b_makes_the_test_vacuous():
     c, d = np.array([-2.0, 3.0]), np.array([2.0, 3.0])
     assert segment_lp(box, c, d).lambda_ == pytest.approx(3.0)
     assert segment_lp(box, c, d, printed=True).lambda_ == pytest.approx(3.0)
+
+
+def test_scip_keeps_the_inter_samples_out(design):
+    """SCIP's exact step with ``fast``: one polar normal per inter-sample (48 bilinear products
+    instead of 30 for N = 2, Np = 3, three obstacles) and a solution whose inter-samples lie
+    beyond the level, at a cost no higher than the local exact NLP's (SCIP is global)."""
+    from ftcbook.governor.scip import solve_scip
+
+    run = run_governor("dual", 3, design, EXACT, certify=False)
+    gov = Governor(design, EXACT)
+    R, Ur = circle_slow_reference(gov.model, T=8)
+    xp, up, x = run.X[1], run.U[1], run.X[2]
+    p = step_problem(gov, x, R[3:6], Ur[2:5], mapped_points(design, gov.model, xp, up), up,
+                     x_prev=xp)
+    sc = solve_scip(p, time_limit=30.0)
+    assert sc.success and sc.size["bilinear_products"] == 48
+    for seg in p.segments():
+        for i, f in p.inter_sample_values(seg, sc.U):
+            P = p.obstacles[i]
+            assert float(np.max(P.H @ f / P.h)) >= p.level - 1e-6
+    plain = solve_scip(dataclasses.replace(p, fast=()), time_limit=30.0)
+    assert plain.size["bilinear_products"] == 30
+    nlp = gov.solve_dual(x, p.r_x, p.r_u, xi_prev=p.xi_prev, u_prev=up, x_prev=xp)
+    assert sc.cost <= nlp.cost * (1 + 1e-6) + 1e-9

@@ -335,7 +335,7 @@ def test_study_rows_on_small_artifacts(design, model):
                                                              "gap": 0.0},
                             "run_over_scip": 1.1}]}
     row = study.exact_spot_rows(base, {"exact_spot": [{"scip": {"solve_time": 4.0}}]})[0]
-    assert (row["run / SCIP"], row["SCIP time"]) == ("1.100", "4.0 s")
+    assert (row["run / SCIP"], row["SCIP time"]) == ("1.10000", "4.0 s")
     bench = {"period_s": 0.2, "runs": {"budget": {
         "median_s": 0.05, "p99_s": 0.15, "max_s": 0.19, "within_period": 199, "steps": 200,
         "statuses": {"optimal": 197, "fallback_shifted": 3}, "certified_steps": 200,

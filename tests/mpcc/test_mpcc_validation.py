@@ -36,7 +36,8 @@ MP = jr1()
 Z = MP.prog.decision_variables()
 X0 = np.array([0.2, 0.3])
 RESULT = solve_scholtes(MP, X0)
-STAGES = Stages.start(MP, "scholtes", "ipopt", None, 1e-6, 1e-6, time.perf_counter())
+STAGES = Stages.start(MP, "scholtes", "ipopt", None, 1e-6, 1e-6, time.perf_counter(),
+                      time_limit=None)   # probes run minutes after import in a full suite
 CASES = [
     (solve_scholtes, {"problem": MP, "x0": X0, "sigma0": 1.0, "shrink": 0.1,
                       "sigma_min": 1e-9, "solver": "ipopt"},

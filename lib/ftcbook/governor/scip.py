@@ -163,14 +163,7 @@ def add_polar_exclusion(mdl, p: StepProblem, XI: dict, segs: list[tuple[int, int
     n_bilinear = 0
     for s, (a, b) in enumerate(segs):
         for i, ob in enumerate(p.obstacles):
-            G = ob.H / ob.h[:, None]
-            mu = [mdl.addVar(f"mu_{s}_{i}_{j}", lb=0.0, ub=float(1.0 / ob.h[j]))
-                  for j in range(ob.H.shape[0])]
-            mdl.addCons(quicksum(ob.h[j] * mu[j] for j in range(len(mu))) == 1.0)
-            w = [mdl.addVar(f"w_{s}_{i}_{k}", lb=float(G[:, k].min()), ub=float(G[:, k].max()))
-                 for k in range(ob.H.shape[1])]
-            for k in range(len(w)):
-                mdl.addCons(w[k] == quicksum(ob.H[j, k] * mu[j] for j in range(len(mu))))
+            w = polar_normal(mdl, ob, ("mu", "w"), f"{s}_{i}")
             for e in sorted({a, b}):
                 if e < 0:
                     mdl.addCons(quicksum(float(p.xi_prev[i][k]) * w[k] for k in range(len(w)))
@@ -179,6 +172,22 @@ def add_polar_exclusion(mdl, p: StepProblem, XI: dict, segs: list[tuple[int, int
                     mdl.addCons(quicksum(w[k] * XI[e, i][k] for k in range(len(w))) >= lvl)
                     n_bilinear += len(w)
     return n_bilinear
+
+
+def polar_normal(mdl, ob, prefixes: tuple[str, str], tag: str) -> list:
+    """A separating normal ``w = H' mu`` in the polar of ``ob`` (``mu >= 0``, ``h' mu = 1``) as
+    SCIP variables named ``<prefix>_<tag>_<index>``, bounded by the polar's box."""
+    from pyscipopt import quicksum
+
+    G = ob.H / ob.h[:, None]
+    mu = [mdl.addVar(f"{prefixes[0]}_{tag}_{j}", lb=0.0, ub=float(1.0 / ob.h[j]))
+          for j in range(ob.H.shape[0])]
+    mdl.addCons(quicksum(ob.h[j] * mu[j] for j in range(len(mu))) == 1.0)
+    w = [mdl.addVar(f"{prefixes[1]}_{tag}_{k}", lb=float(G[:, k].min()), ub=float(G[:, k].max()))
+         for k in range(ob.H.shape[1])]
+    for k in range(len(w)):
+        mdl.addCons(w[k] == quicksum(ob.H[j, k] * mu[j] for j in range(len(mu))))
+    return w
 
 
 def add_inter_sample_exclusion(mdl, p: StepProblem, U: list, X: list,
@@ -211,14 +220,7 @@ def add_inter_sample_exclusion(mdl, p: StepProblem, U: list, X: list,
                  for k in range(len(expr))]
             for k in range(len(f)):
                 mdl.addCons(f[k] == expr[k])
-            G = ob.H / ob.h[:, None]
-            mu = [mdl.addVar(f"muf_{s}_{q}_{j}", lb=0.0, ub=float(1.0 / ob.h[j]))
-                  for j in range(ob.H.shape[0])]
-            mdl.addCons(quicksum(ob.h[j] * mu[j] for j in range(len(mu))) == 1.0)
-            w = [mdl.addVar(f"wf_{s}_{q}_{k}", lb=float(G[:, k].min()), ub=float(G[:, k].max()))
-                 for k in range(ob.H.shape[1])]
-            for k in range(len(w)):
-                mdl.addCons(w[k] == quicksum(ob.H[j, k] * mu[j] for j in range(len(mu))))
+            w = polar_normal(mdl, ob, ("muf", "wf"), f"{s}_{q}")
             mdl.addCons(quicksum(w[k] * f[k] for k in range(len(w))) >= p.level)
             n_bilinear += len(w)
     return n_bilinear

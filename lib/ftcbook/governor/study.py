@@ -115,17 +115,20 @@ def fdi_loop_rows(loop: dict) -> list[dict]:
 def spot_rows(base: dict, base_t: dict) -> list[dict]:
     """The costliest MILP steps solved by SCIP, the dual NLP, the MILP and the MILP-seeded dual:
     costs relative to SCIP's global optimum, and solve times."""
-    rows = []
-    for sp, tm in zip(base["spot"], base_t["spot"], strict=True):
-        sc = sp["scip"]
-        rows.append({"step": sp["step"], "SCIP cost": f"{sc['cost']:.5f}",
-                     "SCIP status (gap)": f"{sc['status']} ({sc['gap']:.1e})",
-                     "dual NLP / SCIP": f"{sp['nlp_over_scip']:.4f}",
-                     "MILP / SCIP": f"{sp['milp_over_scip']:.4f}",
-                     "MILP-seeded dual / SCIP": f"{sp['milp_dual_over_scip']:.4f}",
-                     "SCIP time": f"{tm['scip']['solve_time']:.1f} s",
-                     "MILP-seeded dual time": f"{1e3 * tm['milp_dual_time']:.0f} ms"})
-    return rows
+    return [{"step": sp["step"], **_scip_cells(sp, tm, ".5f"),
+             "dual NLP / SCIP": f"{sp['nlp_over_scip']:.4f}",
+             "MILP / SCIP": f"{sp['milp_over_scip']:.4f}",
+             "MILP-seeded dual / SCIP": f"{sp['milp_dual_over_scip']:.4f}",
+             "MILP-seeded dual time": f"{1e3 * tm['milp_dual_time']:.0f} ms"}
+            for sp, tm in zip(base["spot"], base_t["spot"], strict=True)]
+
+
+def _scip_cells(sp: dict, tm: dict, fmt: str) -> dict[str, str]:
+    """SCIP's cost, status (gap) and time of one spot step."""
+    sc = sp["scip"]
+    return {"SCIP cost": format(sc["cost"], fmt),
+            "SCIP status (gap)": f"{sc['status']} ({sc['gap']:.1e})",
+            "SCIP time": f"{tm['scip']['solve_time']:.1f} s"}
 
 
 def spot_gaps(base: dict) -> dict[str, list[float]]:
@@ -136,17 +139,11 @@ def spot_gaps(base: dict) -> dict[str, list[float]]:
 
 
 def exact_spot_rows(base: dict, base_t: dict) -> list[dict]:
-    """The costliest steps of the exact fast-sample run that needed its exact stage, each step
-    problem solved by SCIP with the inter-samples: the run's cost against SCIP's."""
-    rows = []
-    for sp, tm in zip(base["exact_spot"], base_t["exact_spot"], strict=True):
-        sc = sp["scip"]
-        rows.append({"step": sp["step"], "receding run's cost": f"{sp['run_cost']:.4f}",
-                     "SCIP cost": f"{sc['cost']:.4f}",
-                     "SCIP status (gap)": f"{sc['status']} ({sc['gap']:.1e})",
-                     "run / SCIP": f"{sp['run_over_scip']:.3f}",
-                     "SCIP time": f"{tm['scip']['solve_time']:.1f} s"})
-    return rows
+    """The costliest steps of the exact fast-sample run, each step problem solved by SCIP with
+    the inter-samples: the run's cost against SCIP's."""
+    return [{"step": sp["step"], "receding run's cost": f"{sp['run_cost']:.4f}",
+             **_scip_cells(sp, tm, ".4f"), "run / SCIP": f"{sp['run_over_scip']:.5f}"}
+            for sp, tm in zip(base["exact_spot"], base_t["exact_spot"], strict=True)]
 
 
 def realtime_rows(bench: dict) -> list[dict]:

@@ -112,13 +112,18 @@ def parse_expression(text: str, variables: Mapping[str, Variable | Expression | 
         On a syntax error or any other construct (attribute access, subscripts, strings,
         lambdas, comparisons, calls of other names, keywords, unknown names), naming it.
     """
+    return _walk(_parsed(text, "an expression"), variables, text)
+
+
+def _parsed(text: str, what: str) -> ast.expr:
+    """The body of ``text`` parsed as one Python expression (ValueError if it is not a string
+    or does not parse; ``what`` names it in the message)."""
     if not isinstance(text, str):
-        raise ValueError(f"an expression must be a string; got {type(text).__name__}")
+        raise ValueError(f"{what} must be a string; got {type(text).__name__}")
     try:
-        tree = ast.parse(text.strip(), mode="eval")
+        return ast.parse(text.strip(), mode="eval").body
     except SyntaxError as err:
         raise ValueError(f"cannot parse {text!r}: {err.msg}") from err
-    return _walk(tree.body, variables, text)
 
 
 def _walk(node: ast.AST, variables: Mapping, text: str) -> Expression | float:
@@ -189,13 +194,7 @@ def parse_constraint(text: str, variables: Mapping[str, Variable | Expression | 
     ValueError
         If ``text`` is not one such relation, or ``A - B`` is constant.
     """
-    if not isinstance(text, str):
-        raise ValueError(f"a constraint must be a string; got {type(text).__name__}")
-    try:
-        tree = ast.parse(text.strip(), mode="eval")
-    except SyntaxError as err:
-        raise ValueError(f"cannot parse {text!r}: {err.msg}") from err
-    node = tree.body
+    node = _parsed(text, "a constraint")
     if not (isinstance(node, ast.Compare) and len(node.ops) == 1
             and isinstance(node.ops[0], (ast.LtE, ast.GtE, ast.Eq))):
         raise ValueError(f"constraint {text!r} must be one relation A <= B, A >= B or A == B")
