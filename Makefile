@@ -49,6 +49,7 @@ FORCE:
 # data/*/*.manifest.json` prints these rules; tests/book/test_staleness.py checks they agree).
 data/governor/governor_fdi_loop.manifest.json: data/governor/governor_run.manifest.json
 data/governor/governor_baselines.manifest.json: data/governor/governor_run.manifest.json
+data/governor/bench_governor.manifest.json: data/governor/governor_run.manifest.json
 
 book: $(STAMP) pipelines  ## create .venv if needed, run changed pipelines, execute and render the book
 	$(PY) -m ftcbook.book.build --out build/html

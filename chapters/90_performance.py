@@ -65,18 +65,26 @@ assert all(r["cores"] is None or r["cores"] >= 1 for r in machines)
 # %% [markdown]
 # ## Manipulator dynamics (chapter 4)
 #
-# Inverse dynamics and mass matrix of the thesis's arm over $10^4$ random states: our batched
-# Newton–Euler against Pinocchio's `rnea`/`crba` and Drake's `MultibodyPlant`, called in a loop
-# (both are single-state APIs); best of several interleaved rounds. Each time is per state. The
-# ratios divide *our* time by the peer's, so a value below 1 means ours is faster: ours /
-# Pinocchio and ours / Drake for the inverse dynamics, and ours / `crba` for the mass matrix.
-# The target set for the batched recursion was at most half of Pinocchio's time.
+# Inverse dynamics τ, mass matrix M and forward dynamics of the thesis's arm, per state, on
+# random states. Our numpy recursion is set against Pinocchio and Drake called from Python once
+# per state; the same recursion generated to C by CasADi (`ftcbook.arm.compiled_dynamics`) is set
+# against Pinocchio compiled from the `pin` wheel's headers and looped in C++, at batch sizes from
+# 1 to $10^5$, both through our Python call (validation included) and as the bare C loop. *ours /
+# peer* below 1 means ours is faster. The *floor* is the flop count of the generated torque over
+# the scalar multiply-add rate measured in the same run: no code doing these operations one at a
+# time can be faster. The targets: at most the compiled peer's time at every batch size, a fixed
+# cost per call under 2 µs, and within 2× of the floor.
 
 # %%
-dynamics = perf.dynamics_rows(perf.load("manipulator dynamics"))
+bm = perf.load("manipulator dynamics")
+dynamics = perf.dynamics_rows(bm)
 show_table(dynamics, fmt=perf.FORMATS["dynamics"])
-worst = max(r["ours / Pinocchio"] for r in dynamics)
-print(f"target ours/Pinocchio <= 0.5: {'met' if worst <= 0.5 else 'not met'} (worst {worst:.2f})")
+for m in bm["models"].values():
+    c = m["compiled"]
+    print(f"{m['name']}: peer {c['peer']}; fixed cost per call "
+          f"{1e6 * c['fixed_cost_s']['ours_batch_of_one']:.2f} µs; targets "
+          + ", ".join(f"{k} {'met' if v else 'not met'}" for k, v in c["targets"].items()))
+assert all(r["ours / peer"] is None or r["ours / peer"] > 0 for r in dynamics)
 
 # %% [markdown]
 # ## Invariant sets (chapter 1)
@@ -124,6 +132,20 @@ show_table(gstudy.realtime_rows(rt), fmt={"median ms": ".1f", "p99 ms": ".1f", "
                                           "total cost": ".2f"})
 show_table(gstudy.slowest_rows(rt), fmt=".1f")
 assert all(r["certified_steps"] == r["steps"] for r in rt["runs"].values())
+
+# %% [markdown]
+# The governor's methods like for like: the same step problems (state, targets and previous point
+# of every tenth step of the recorded exact run and of the six closest to the obstacles), every
+# method started from the same targets and run
+# step by step in turn, set-up included in the wall time and the Drake program build shown apart
+# where it is a separate phase. The programs differ in what they exclude, so "solved" counts
+# matter as much as times: the MILP's shared facet rejects steps the others solve.
+
+# %%
+same = gstudy.same_step_rows(rt)
+show_table(same, fmt={"median ms": ".1f", "worst ms": ".0f", "build ms (median)": ".1f",
+                      "time / exact governor's (median)": ".2f"})
+assert {r["method"]: r for r in same}["exact governor"]["time / exact governor's (median)"] == 1
 
 # %% [markdown]
 # ## Set-point re-planning (chapter 6)

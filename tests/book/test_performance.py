@@ -49,16 +49,25 @@ def test_load_names_the_make_target_or_rejects_the_name(tmp_path):
 
 
 def test_dynamics_and_invariant_set_rows():
-    bench = {"models": {"m": {"name": "arm", "seconds_per_state": {"inverse_dynamics": {
-        "ours_batched": 1e-7, "pinocchio_loop": 4e-7, "drake_loop": 2e-6,
-        "ours_single_state_loop": 2e-4}},
-        "ratios": {"ours_batched/pinocchio": 0.25, "ours_batched/drake": 0.05,
-                   "mass_matrix_ours_batched/pinocchio": 0.5}}}}
-    (row,) = perf.dynamics_rows(bench)
-    assert row["model"] == "arm" and row["ours, batched (µs)"] == pytest.approx(0.1)
-    assert row["Drake loop (µs)"] == pytest.approx(2.0) and row["ours / Pinocchio"] == 0.25
-    assert row["ours, one state per call (µs)"] == pytest.approx(200.0)
-    assert set(row) == set(perf.FORMATS["dynamics"]) | {"model"}
+    bench = {"states": 100, "models": {"m": {"name": "arm", "seconds_per_state": {
+        "inverse_dynamics": {"ours_batched": 1e-7, "pinocchio_loop": 4e-7, "drake_loop": 2e-6},
+        "mass_matrix": {"ours_batched": 2e-7, "pinocchio_crba_loop": 5e-7}},
+        "compiled": {"peer": "built", "floor_seconds_per_state": 1e-8, "seconds_per_state": {
+            "ours": {"1": 3e-6}, "ours_raw": {"1": 6e-7}, "peer": {"1": 1e-6},
+            "ours_mass": {"1": 2e-6}, "peer_mass": {"1": 4e-6},
+            "ours_fd": {"1": 5e-6}, "peer_fd": {"1": 1e-5}}}}}}
+    rows = perf.dynamics_rows(bench)
+    assert [(r["quantity"], r["ours"], r["peer"]) for r in rows[:3]] == [
+        ("τ", "numpy, batched", "Pinocchio rnea, Python loop"),
+        ("τ", "numpy, batched", "Drake, Python loop"),
+        ("M", "numpy, batched", "Pinocchio crba, Python loop")]
+    assert rows[0]["ours / peer"] == pytest.approx(0.25) and rows[0]["floor (ns/state)"] is None
+    call, raw, mass, fd = rows[3:]
+    assert (call["batch"], call["ours (ns/state)"], call["ours / peer"]) == \
+        (1, pytest.approx(3000.0), pytest.approx(3.0))
+    assert raw["ours / floor"] == pytest.approx(60.0) and raw["peer"] == "compiled Pinocchio"
+    assert mass["ours / peer"] == pytest.approx(0.5) and fd["ours / peer"] == pytest.approx(0.5)
+    assert set(perf.FORMATS["dynamics"]) <= set(rows[0])
     rpi = {"sensors": {"1": {"results": {"1e-02": {
         "s": 7, "generators": 10, "vertices_baseline": 40, "seconds_ours": 0.002,
         "seconds_baseline": 0.05, "ratio_baseline_over_ours": 25.0}}}}}

@@ -345,6 +345,13 @@ def test_study_rows_on_small_artifacts(design, model):
     assert (row["≤ 0.2 s"], row["fallbacks"], row["worst ms"]) == ("199/200", 3, 190.0)
     slow = study.slowest_rows(bench, "budget")[0]
     assert slow == {"step": 7, "total ms": 190.0, "ipopt solve ms": 150.0, "NLP build ms": 20.0}
+    meth = {"steps": 4, "solved": 3, "median_s": 0.01, "max_s": 0.03, "build_median_s": None,
+            "median_ratio_to_exact": 0.5}
+    bench["same_steps"] = {"methods": dict.fromkeys(study.SAME_LABELS, meth)}
+    same = study.same_step_rows(bench)
+    assert [r["method"] for r in same] == list(study.SAME_LABELS.values())
+    assert (same[0]["solved"], same[0]["worst ms"], same[0]["build ms (median)"]) == \
+        ("3/4", 30.0, None)
     counts = {"solves": 4, "correct": 2, "better than published": 0, "local": 1,
               "non-stationary success": 0, "failed": 1}
     tb = {"summary": dict.fromkeys(study.MPCC_ROUTES, counts)}

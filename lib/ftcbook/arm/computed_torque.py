@@ -14,12 +14,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from ftcbook.arm.newton_euler import (
-    forward_dynamics,
-    gravity_stiffness,
-    inverse_dynamics,
-    mass_matrix,
-)
+from ftcbook.arm.compiled_dynamics import dynamics
+from ftcbook.arm.newton_euler import gravity_stiffness, mass_matrix
 from ftcbook.arm.observers import LinearObserver
 from ftcbook.arm.parameters import ArmParameters
 from ftcbook.book.checks import (
@@ -81,13 +77,15 @@ class ClosedLoop:
         if not isinstance(observer, LinearObserver):
             raise TypeError(f"observer must be a LinearObserver; got {type(observer).__name__}")
         self.q_ref = as_batch(q_ref, 3, "q_ref")[0][0]
+        # the compiled Newton-Euler route (numpy without a C compiler): one state per call
+        self._plant_dyn, self._model_dyn = dynamics(plant), dynamics(model)
 
     def control(self, q: NDArray, z: NDArray) -> tuple[NDArray, NDArray, NDArray]:
         """Estimate ``(3, 2)``, linear input ``v`` and torque ``tau`` for angles ``q``."""
         obs = self.observer
         x_hat = np.einsum("ij,kj->ki", obs.P, z) + q[:, None] * obs.Q[:, 0]
         v = -(x_hat - np.column_stack([self.q_ref, np.zeros(3)])) @ self.K[0]
-        tau = inverse_dynamics(self.model, x_hat[:, 0], x_hat[:, 1], v)   # M v + V + G
+        tau = self._model_dyn.inverse_dynamics(x_hat[:, 0], x_hat[:, 1], v)   # M v + V + G
         return x_hat, v, tau
 
     def rhs(self, _t: float, s: NDArray) -> NDArray:
@@ -95,7 +93,7 @@ class ClosedLoop:
         obs = self.observer
         q, qd, z = s[:3], s[3:6], s[6:].reshape(3, obs.order)
         _, v, tau = self.control(q, z)
-        qdd = forward_dynamics(self.plant, q, qd, tau)
+        qdd = self._plant_dyn.forward_dynamics(q, qd, tau)
         zd = z @ obs.F.T + q[:, None] * obs.G[:, 0] + v[:, None] * obs.H[:, 0]
         return np.concatenate([qd, qdd, zd.ravel()])
 

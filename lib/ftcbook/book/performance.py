@@ -72,9 +72,8 @@ BENCHMARKS = {
 """Every benchmark the appendix reads, by the name its tables use."""
 
 FORMATS: dict[str, dict[str, str]] = {
-    "dynamics": {"ours / Drake": ".3f", "ours, one state per call (µs)": ".0f",
-                 **{c: ".2f" for c in ("ours, batched (µs)", "Pinocchio rnea loop (µs)",
-                                       "Drake loop (µs)", "ours / Pinocchio", "M: ours / crba")}},
+    "dynamics": {"ours (ns/state)": ".1f", "peer (ns/state)": ".1f", "ours / peer": ".2f",
+                 "floor (ns/state)": ".1f", "ours / floor": ".1f"},
     "invariant sets": {"ε": ".0e", "ours (ms)": ".2f", "baseline (ms)": ".1f",
                        "baseline / ours": ".0f"},
     "governor": {"median ms": ".1f", "p95 ms": ".1f", "max ms": ".0f", "median / dual's": ".2f"},
@@ -129,12 +128,45 @@ def machine_rows(root: Path = ROOT) -> list[dict[str, Any]]:
 
 
 def dynamics_rows(bench: dict[str, Any]) -> list[dict[str, Any]]:
-    """Per arm model: the rows chapter 4 shows (:func:`ftcbook.arm.crosscheck.bench_rows`),
-    inverse-dynamics µs per state (ours batched and one state per call, Pinocchio and Drake in a
-    loop) and the ratios ours/Pinocchio, ours/Drake and, for the mass matrix, ours/``crba``."""
-    from ftcbook.arm.crosscheck import bench_rows
+    """Per arm model, quantity, route and batch size: ns per state of ours and of its peer, the
+    ratio ours / peer (below 1: ours is faster) and, for the compiled torque, the flop floor
+    (CasADi's operation count over the scalar flop rate measured in the same run) and ours / floor.
 
-    return bench_rows(bench)
+    Peers: Pinocchio and Drake called from Python once per state for the numpy route; Pinocchio's
+    ``rnea``/``crba``/``aba`` compiled from the ``pin`` wheel's headers and looped in C++ for the
+    compiled route (``None`` where it could not be built; the artifact's ``peer`` says why).
+    """
+    rows = []
+
+    def row(model, quantity, ours, peer, batch, t, t_peer, floor=None):
+        rows.append({"model": model, "quantity": quantity, "ours": ours, "peer": peer,
+                     "batch": batch, "ours (ns/state)": 1e9 * t,
+                     "peer (ns/state)": None if t_peer is None else 1e9 * t_peer,
+                     "ours / peer": None if t_peer is None else t / t_peer,
+                     "floor (ns/state)": None if floor is None else 1e9 * floor,
+                     "ours / floor": None if floor is None else t / floor})
+
+    for m in bench["models"].values():
+        t, tm, n = (m["seconds_per_state"]["inverse_dynamics"], m["seconds_per_state"]
+                    ["mass_matrix"], bench["states"])
+        for peer, key in (("Pinocchio rnea, Python loop", "pinocchio_loop"),
+                          ("Drake, Python loop", "drake_loop")):
+            row(m["name"], "τ", "numpy, batched", peer, n, t["ours_batched"], t[key])
+        row(m["name"], "M", "numpy, batched", "Pinocchio crba, Python loop", n,
+            tm["ours_batched"], tm["pinocchio_crba_loop"])
+        c = m.get("compiled")
+        if c is None:
+            continue
+        cs, floor = c["seconds_per_state"], c["floor_seconds_per_state"]
+        peer = "compiled Pinocchio" if "peer" in cs else f"none ({c['peer']})"
+        for route, key in (("compiled, Python call", "ours"), ("compiled, raw C loop", "ours_raw")):
+            for b, v in cs[key].items():
+                row(m["name"], "τ", route, peer, int(b), v, cs.get("peer", {}).get(b), floor)
+        for q, key in (("M", "mass"), ("forward dynamics", "fd")):
+            for b, v in cs[f"ours_{key}"].items():
+                row(m["name"], q, "compiled, Python call", peer, int(b), v,
+                    cs.get(f"peer_{key}", {}).get(b))
+    return rows
 
 
 def invariant_set_rows(rpi: dict[str, Any]) -> list[dict[str, Any]]:

@@ -186,6 +186,27 @@ def mpcc_testbed_rows(testbed: dict, timing: dict) -> list[dict]:
     return rows
 
 
+SAME_LABELS = {"pointwise": "point-wise", "dual": "dual (facet-QP start)",
+               "exact": "exact governor", "mpcc_scholtes": "MPCC, Scholtes / IPOPT",
+               "mpcc_snopt": "MPCC, SNOPT complementarity", "milp": "big-M MILP (HiGHS)"}
+"""Rows of :func:`same_step_rows` (methods of ``pipelines/bench_governor.py``)."""
+
+
+def same_step_rows(bench: dict) -> list[dict]:
+    """Every method on the same recorded step problems: steps solved, median / worst wall time
+    (set-up included), the program build where it is separate, and the median ratio to the
+    exact governor's time on the same steps."""
+    rows = []
+    for key, label in SAME_LABELS.items():
+        r = bench["same_steps"]["methods"][key]
+        build = r["build_median_s"]
+        rows.append({"method": label, "solved": f"{r['solved']}/{r['steps']}",
+                     "median ms": 1e3 * r["median_s"], "worst ms": 1e3 * r["max_s"],
+                     "build ms (median)": None if build is None else 1e3 * build,
+                     "time / exact governor's (median)": r["median_ratio_to_exact"]})
+    return rows
+
+
 def printed_25b_check(design: FDIDesign, runs: dict, method: str = "pointwise") -> dict:
     """Test (26) on the segments of a run that cross an exact obstacle, with the LP (25) as the
     book solves it and with the printed (25b) ``1 <= lambda`` kept among its constraints.
