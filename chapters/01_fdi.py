@@ -110,24 +110,30 @@ claims.add("K of eq. (32) stabilises the delayed loop (7)", "eq. 32", "yes",
 # $\zeta^+ = (A_e + B_eKC_e)\zeta$ with $C_e = [0\;\,-I]$: a static output feedback. Its standard
 # convex sufficient condition (a slack matrix $G = \operatorname{diag}(G_1, G_2)$ with
 # $C_eG = MC_e$, $K = NG_2^{-1}$) is an LMI, solved with cvxpy and Clarabel. For this plant it
-# has **no solution**, even for a spectral radius of 1: the structure it imposes is too
-# conservative for a double integrator fed back through a delay. The non-convex problem itself
-# is easy in four variables: minimising the spectral radius over $K$ directly (Nelder–Mead from
-# the paper's gain) finds a much faster loop.
+# has **no solution at ρ = 0.95**, hence none for any smaller ρ (the LMI's first block grows
+# with ρ, so feasibility is monotone in ρ): it certifies no gain with a margin, because the
+# structure it imposes is too conservative for a double integrator fed back through a delay.
+# The open loop's own radius is exactly 1, so ρ = 1 is the
+# boundary of the LMI's feasible set, where the answer depends on rounding (on one of the
+# book's machines Clarabel returned a non-optimal status there, on another it failed
+# numerically, and SCS returns inaccurate "solutions"): the claim is made at ρ = 0.95, away
+# from it. The non-convex problem itself is easy in four variables: minimising the spectral
+# radius over $K$ directly (Nelder–Mead from the paper's gain) finds a much faster loop.
 
 # %%
 try:
-    delayed_feedback.lmi_delayed_feedback(ex.A, ex.B, ex.TAU, rho=1.0)
+    delayed_feedback.lmi_delayed_feedback(ex.A, ex.B, ex.TAU, rho=0.95)
     lmi_ok = True
 except delayed_feedback.InfeasibleDesign as err:
     lmi_ok = False
     print("LMI:", err)
+    assert "infeasible" in str(err), "a solver failure is not a proof of infeasibility"
 K_fast, rho_fast = delayed_feedback.minimise_delayed_loop_radius(
     ex.A, ex.B, ex.TAU, [ex.K, np.zeros((2, 2))])
 print(f"direct minimisation: K = {np.round(K_fast, 3).tolist()}, spectral radius {rho_fast:.3f} "
       f"(paper: {rho_paper:.3f})")
 claims.add("K from a static-output-feedback LMI", "Sec. 4 (Bara & Boutayeb)", "K of eq. (32)",
-           f"the slack-variable SOF LMI is infeasible; direct minimisation gives "
+           f"the slack-variable SOF LMI is infeasible for ρ = 0.95; direct minimisation gives "
            f"ρ = {rho_fast:.3f}", "not reproduced; alternative given",
            evidence=not lmi_ok and rho_fast < rho_paper)
 

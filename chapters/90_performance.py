@@ -102,6 +102,25 @@ sets = perf.invariant_set_rows(rpi)
 show_table(sets, fmt=perf.FORMATS["invariant sets"])
 speedups = [r["baseline / ours"] for r in sets]
 assert min(speedups) == rpi["ratio_min"] and max(speedups) == rpi["ratio_max"]
+print(f"baseline / ours from {min(speedups):.0f}x to {max(speedups):.0f}x; the target of "
+      f"100x at every ε is {'met' if min(speedups) >= 100 else 'not met'}")
+
+# %% [markdown]
+# How does it scale with the state dimension? For $n$ from 2 to 32, a random Schur $A$ (seeded,
+# spectral radius 0.9), the unit box $W$ and $\varepsilon = 10^{-3}$, ours (the search for $s$
+# and $\alpha$, the validation and the merged outer set included) against the
+# *support-function floor*: the least work any support-function method must do once $s$ is
+# known — the blocks $A^iG$, $i \le s$, by doubling, and their supports on the facet normals of
+# $W$ and the unit vectors in one pass. The floor's rate (its flop count over its time) says how
+# close that pass comes to the machine: small $n$ is all call overhead, large $n$ is matrix
+# products. The vertex baseline is out of reach beyond the plane ($F_s$ has $O(s^{n-1})$
+# vertices).
+
+# %%
+scaling = perf.invariant_set_scaling_rows(rpi)
+show_table(scaling, fmt=perf.FORMATS["invariant sets by dimension"])
+assert [r["n"] for r in scaling] == sorted(r["n"] for r in scaling)
+assert all(r["ours / floor"] >= 1 for r in scaling), "the floor is a lower bound"
 
 # %% [markdown]
 # ## The governor's programs (chapter 2)

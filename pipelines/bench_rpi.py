@@ -13,26 +13,41 @@ observer gains ``L^i`` (matched to the sensors by the poles they give, which mus
   (so the baseline does strictly less work), then scaled by ``1/(1-alpha)``.
 
 Both sets are checked to agree (support functions in 64 directions, relative difference below
-1e-9) before timing. Wall-clock times are not reproducible: the output is a timing artifact.
+1e-9) before timing.
+
+The scaling in the state dimension: for ``n`` in {2, 4, ..., 32}, a random Schur ``A`` (seeded,
+spectral radius 0.9) and the unit box ``W``, ours against the *support-function floor*: the least
+work any support-function method must do once ``s`` is known (the blocks ``A^i G``, ``i <= s``, by
+doubling, and their supports on the facet normals of ``W`` and the unit vectors, in one pass),
+with its flop count. (The vertex baseline is out of reach beyond the plane: ``F_s`` has
+``O(s^{n-1})`` vertices.) Wall-clock times are not reproducible: the output is a timing artifact.
 
     python pipelines/bench_rpi.py --out data/fdi [--repeats 10]
 """
 
 from __future__ import annotations
 
-import argparse
-import itertools
-from pathlib import Path
+import os
 
-import numpy as np
-from scipy.spatial import ConvexHull
-from tqdm import tqdm
+# Small products: BLAS threads only contend for the two cores (measured: a 32x16 by 16x3072
+# product took 15x longer with OpenBLAS's default threads while another job ran). Ours and the
+# peers run single-threaded alike. Set before numpy loads.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from ftcbook.book.benchmarking import best_times, machine_info
-from ftcbook.book.manifest import library_sources, write_json, write_manifest
-from ftcbook.fdi import example as ge
-from ftcbook.sets.invariance import mrpi_outer, verify_rpi
-from ftcbook.sets.zonotope import Zonotope
+import argparse  # noqa: E402
+import itertools  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+from scipy.spatial import ConvexHull  # noqa: E402
+from tqdm import tqdm  # noqa: E402
+
+from ftcbook.book.benchmarking import best_times, machine_info  # noqa: E402
+from ftcbook.book.manifest import library_sources, write_json, write_manifest  # noqa: E402
+from ftcbook.fdi import example as ge  # noqa: E402
+from ftcbook.sets.invariance import mrpi_outer, spectral_radius, verify_rpi  # noqa: E402
+from ftcbook.sets.zonotope import Zonotope  # noqa: E402
 
 EPSILONS = (1e-2, 1e-3, 1e-4)
 N_DIRECTIONS = 64
@@ -58,6 +73,52 @@ def match_gains() -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
         L = ge.PRINTED_OBSERVER_GAINS[best[i]]
         out.append((C, L, np.sort_complex(np.linalg.eigvals(ge.A - L @ C))))
     return out
+
+
+DIMENSIONS = (2, 4, 8, 16, 32)
+SCALING_EPS = 1e-3
+SCALING_RHO = 0.9
+SEED = 20261219
+
+
+def support_floor(A: np.ndarray, G: np.ndarray, D: np.ndarray, s: int) -> np.ndarray:
+    """The floor: supports of ``A^i G B_inf`` on the rows of ``D``, ``i <= s``, in one pass."""
+    m = G.shape[1]
+    F, AK = G, A
+    while F.shape[1] < (s + 1) * m:
+        F = np.concatenate([F, AK @ F], axis=1)
+        AK = AK @ AK
+    return np.abs(D @ F[:, :(s + 1) * m]).reshape(D.shape[0], s + 1, m).sum(axis=2).max(axis=0)
+
+
+def floor_flops(n: int, m: int, s: int, rows: int) -> int:
+    """Multiply-adds (2 flops each) of :func:`support_floor`: the doubling products
+    ``A^{2^j} [G .. A^{2^j - 1} G]`` and ``A^{2^j} A^{2^j}``, then ``D F`` and the |.|-sums."""
+    flops, width = 0, 1
+    while width < s + 1:
+        flops += 2 * n * n * width * m + 2 * n ** 3
+        width *= 2
+    return flops + 2 * rows * n * (s + 1) * m + rows * (s + 1) * m
+
+
+def scaling_case(n: int, rng: np.random.Generator, repeats: int, progress: tqdm) -> dict:
+    """Ours against the support-function floor on a random Schur ``A`` and the unit box."""
+    A = rng.standard_normal((n, n))
+    A *= SCALING_RHO / spectral_radius(A)
+    W = Zonotope.from_box(np.ones(n))
+    res = mrpi_outer(A, W, SCALING_EPS)
+    D = np.vstack([np.eye(n), np.eye(n)])  # facet normals of the unit box (h = 1), then e_j
+    h = support_floor(A, W.generators, D, res.s)
+    if not np.isclose(h[res.s], max(res.alpha, 0.0), rtol=1e-9, atol=1e-15):
+        raise RuntimeError(f"the floor's alpha {h[res.s]} differs from ours {res.alpha} (n={n})")
+    times = best_times({"ours": lambda: mrpi_outer(A, W, SCALING_EPS),
+                        "floor": lambda: support_floor(A, W.generators, D, res.s)},
+                       repeats, progress)
+    flops = floor_flops(n, n, res.s, D.shape[0])
+    return {"n": n, "s": res.s, "alpha": res.alpha, "generators": res.Omega.n_generators,
+            "seconds_ours": times["ours"], "seconds_floor": times["floor"],
+            "ratio_ours_over_floor": times["ours"] / times["floor"], "floor_flops": flops,
+            "floor_gflops": flops / times["floor"] / 1e9}
 
 
 def baseline_vertices(A: np.ndarray, Wv: np.ndarray, s: int, alpha: float) -> np.ndarray:
@@ -102,7 +163,7 @@ def bench_case(A: np.ndarray, W: Zonotope, B: np.ndarray, eps: float, repeats: i
 def main(argv: list[str] | None = None) -> Path:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=ROOT / "data" / "fdi")
-    ap.add_argument("--repeats", type=int, default=10)
+    ap.add_argument("--repeats", type=int, default=30)
     args = ap.parse_args(argv)
     if args.repeats < 1:
         raise SystemExit("--repeats must be >= 1")
@@ -111,7 +172,8 @@ def main(argv: list[str] | None = None) -> Path:
     angles = np.linspace(0.0, 2 * np.pi, N_DIRECTIONS, endpoint=False)
     D = np.column_stack([np.cos(angles), np.sin(angles)])
     systems = match_gains()
-    progress = tqdm(total=len(systems) * len(EPSILONS) * args.repeats, desc="bench_rpi")
+    progress = tqdm(total=(len(systems) * len(EPSILONS) + len(DIMENSIONS)) * args.repeats,
+                    desc="bench_rpi")
     sensors = {}
     for i, (C, L, poles) in enumerate(systems, start=1):
         A = ge.A - L @ C
@@ -120,6 +182,8 @@ def main(argv: list[str] | None = None) -> Path:
                  for eps in EPSILONS}
         sensors[str(i)] = {"C": C, "L": L, "poles_real": poles.real, "poles_imag": poles.imag,
                            "results": cases}
+    rng = np.random.default_rng(SEED)
+    scaling = [scaling_case(n, rng, args.repeats, progress) for n in DIMENSIONS]
     progress.close()
     ratios = [c["ratio_baseline_over_ours"] for s in sensors.values()
               for c in s["results"].values()]
@@ -129,8 +193,11 @@ def main(argv: list[str] | None = None) -> Path:
                        "(same s, alpha); best-of-repeats wall-clock seconds",
         "disturbance": {"eta_bound": ge.ETA_BOUND, "w_bound": ge.W_BOUND},
         "epsilons": list(EPSILONS), "repeats": args.repeats, "directions": N_DIRECTIONS,
-        "support_rel_tol": REL_TOL, "machine": machine_info(), "sensors": sensors,
+        "support_rel_tol": REL_TOL, "machine": machine_info(),
+        "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"), "sensors": sensors,
         "ratio_min": min(ratios), "ratio_max": max(ratios),
+        "scaling": {"eps": SCALING_EPS, "spectral_radius": SCALING_RHO, "seed": SEED,
+                    "cases": scaling},
     }
     out = write_json(args.out / "bench_rpi.json", result)
     write_manifest(args.out, "bench_rpi",
@@ -142,6 +209,10 @@ def main(argv: list[str] | None = None) -> Path:
                   f"verts={c['vertices_baseline']:4d} ours {1e3 * c['seconds_ours']:.2f} ms, "
                   f"baseline {1e3 * c['seconds_baseline']:.1f} ms, "
                   f"ratio {c['ratio_baseline_over_ours']:.0f}x")
+    for c in scaling:
+        print(f"n={c['n']:2d}: s={c['s']:4d} ours {1e3 * c['seconds_ours']:.3f} ms, floor "
+              f"{1e3 * c['seconds_floor']:.3f} ms ({c['floor_gflops']:.2f} GFLOP/s), ratio "
+              f"{c['ratio_ours_over_floor']:.1f}")
     return out
 
 

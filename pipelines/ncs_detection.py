@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import math
 import time
 import zlib
 from pathlib import Path
@@ -172,7 +173,10 @@ def main(argv: list[str] | None = None) -> int:
                 result["cases"].append({"sigma": sigma, "fault": fault, "observer": name,
                                         **scores([part[name] for part, _ in res.chunks])})
         print(runner.store_summary())  # chunks loaded, computed, rejected (damaged) and redone
-    result["batch_check_max_error"] = max(errors)
+    # The cross-check's error is rounding (1e-12 here), which differs between CPUs' BLAS
+    # kernels: the artifact keeps its decade, so that `make verify` compares what is reproducible.
+    worst = max(errors)
+    result["batch_check_error_decade"] = 10.0 ** math.ceil(math.log10(worst)) if worst else 0.0
     result["chunk_size"] = CHUNK
     path = write_json(args.out / "detection.json", result)
     write_manifest(args.out, "ncs_detection", inputs=INPUTS, artifacts=[path], seed=SEED)

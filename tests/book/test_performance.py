@@ -74,6 +74,12 @@ def test_dynamics_and_invariant_set_rows():
     assert perf.invariant_set_rows(rpi) == [{
         "sensor": "1", "ε": 0.01, "s": 7, "generators": 10, "vertices": 40, "ours (ms)": 2.0,
         "baseline (ms)": 50.0, "baseline / ours": 25.0}]
+    rpi["scaling"] = {"cases": [{"n": 4, "s": 9, "generators": 36, "seconds_ours": 3e-4,
+                                 "seconds_floor": 1e-4, "ratio_ours_over_floor": 3.0,
+                                 "floor_gflops": 0.5}]}
+    assert perf.invariant_set_scaling_rows(rpi) == [{
+        "n": 4, "s": 9, "generators": 36, "ours (ms)": pytest.approx(0.3),
+        "floor (ms)": pytest.approx(0.1), "ours / floor": 3.0, "floor GFLOP/s": 0.5}]
 
 
 def test_governor_rows_are_ratios_to_the_dual_median():

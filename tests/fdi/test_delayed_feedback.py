@@ -36,6 +36,10 @@ def test_lmi_certifies_a_gain_where_it_can():
 
 
 def test_lmi_is_infeasible_for_the_paper_plant():
+    # Below the open loop's radius 1 the solver proves infeasibility; at rho = 1 (the boundary
+    # of the feasible set) it may fail numerically instead, which is reported, not a certificate.
+    with pytest.raises(InfeasibleDesign, match="is infeasible for rho = 0.95"):
+        lmi_delayed_feedback(ex.A, ex.B, ex.TAU, rho=0.95)
     with pytest.raises(InfeasibleDesign, match="no K is certified"):
         lmi_delayed_feedback(ex.A, ex.B, ex.TAU, rho=1.0)
 

@@ -185,3 +185,66 @@ def test_bad_input_is_refused():
         verify_rpi(A, W, Zonotope([0.0, 0.0], [[1.0], [1.0]]))
     with pytest.raises(ValueError, match="dimension 2"):
         verify_rpi(A, W, Zonotope.from_box([1.0, 1.0, 1.0]))
+
+
+def brute_force_search(A, W, eps):
+    """Algorithm 1 of RKKM05 scanned one ``s`` at a time, from scratch: ``A^s G`` by repeated
+    products, ``alpha_o(s)`` on the enumerated facets of ``W``, ``M(s)`` summed term by term."""
+    G = W.generators
+    H, h = Zonotope(np.zeros(A.shape[0]), G).halfspaces()
+    P, row = G.copy(), np.zeros(A.shape[0])
+    for s in range(1, 100_000):
+        row += np.abs(P).sum(axis=1)  # now sum_{i < s} |A^i G| row sums
+        P = A @ P  # A^s G
+        alpha = float(np.max(np.abs(H @ P).sum(axis=1) / h))
+        M = float(row.max())
+        if alpha < 1 and alpha * M <= eps * (1 - alpha):
+            return s, alpha, alpha / (1 - alpha) * M
+    raise AssertionError("no s found")
+
+
+@FAST
+@given(SEEDS, st.sampled_from([2, 3]), st.sampled_from([1e-2, 1e-4]))
+def test_batched_search_agrees_with_a_one_by_one_scan(seed, n, eps):
+    # Spectral radii up to 0.97 make s cross the first batches (64, 128 blocks), where the
+    # running sums M(s) are carried from one batch to the next.
+    A, W, _ = random_system(seed, n, rho_max=0.97)
+    W0 = Zonotope(np.zeros(n), W.reduce_parallel().generators)
+    res = mrpi_outer(A, W0, eps)
+    s, alpha, certified = brute_force_search(A, W0, eps)
+    assert res.s == s
+    assert res.alpha == pytest.approx(alpha, rel=1e-9, abs=1e-15)
+    assert res.eps == pytest.approx(certified, rel=1e-9, abs=1e-15)
+
+
+def test_search_crosses_batches_on_a_slow_mode():
+    # A slow real mode (0.98) needs s well beyond the first batch of 64 blocks.
+    A = np.array([[0.98, 0.1], [0.0, 0.5]])
+    W = Zonotope.from_box([1.0, 0.5])
+    res = mrpi_outer(A, W, 1e-3)
+    s, alpha, certified = brute_force_search(A, W, 1e-3)
+    assert res.s == s and res.s > 128
+    assert res.alpha == pytest.approx(alpha, rel=1e-12)
+    assert res.eps == pytest.approx(certified, rel=1e-12)
+    with pytest.raises(ValueError, match=r"no s <= 100 satisfies"):
+        mrpi_outer(A, W, 1e-3, max_s=100)
+
+
+@FAST
+@given(SEEDS, st.sampled_from([2, 3, 4]))
+def test_parallelotope_facets_in_closed_form(seed, n):
+    # H = G^{-1}, h = 1 describes the same parallelotope as the enumerated facets: equal
+    # gauge functions max_a a.x / h(a) at random points.
+    from ftcbook.sets.invariance import _facets
+
+    rng = np.random.default_rng(seed)
+    G = rng.normal(size=(n, n))
+    H, h = _facets(G)
+    He, he = Zonotope(np.zeros(n), G).halfspaces()
+    X = rng.normal(size=(50, n))
+    np.testing.assert_array_equal(h, np.ones(n))
+    np.testing.assert_allclose(np.abs(X @ H.T).max(axis=1), (X @ He.T / he).max(axis=1),
+                               rtol=1e-9)
+    singular = G.copy()
+    singular[:, -1] = singular[:, 0]
+    assert _facets(singular) is None and _facets(G[:, :-1]) is None

@@ -11,18 +11,17 @@ positive definite). A loop over states in C is appended to each, so that a batch
 
 The file is compiled once with the system C compiler (``$CC`` or ``gcc``, ``-O3 -march=native``)
 into a shared object cached under ``build/casadi/`` (or ``$FTCBOOK_CASADI_CACHE``), named by a hash
-of the source and flags, and called through :mod:`ctypes`: a ``casadi.external`` Function costs
-several microseconds of Python-side conversion per call, ctypes on preallocated buffers about one
-(``pipelines/bench_manipulator.py`` measures both). Without a C compiler every function here falls
-back to the numpy route, with one warning. The numpy route stays the reference (Craig 2005,
-Sec. 6.5; Featherstone 2008, Sec. 5.3).
+of the source and flags, and called through :mod:`ctypes`; batches of up to :data:`CAPACITY`
+states are copied into a buffer of the library's own, so that no pointer is converted (a
+``casadi.external`` Function costs several microseconds per call, this route 1-2 us for a state).
+Without a C compiler every function falls back to the numpy route, with one warning. The numpy
+route stays the reference (Craig 2005, Sec. 6.5; Featherstone 2008, Sec. 5.3).
 """
 
 from __future__ import annotations
 
 import ctypes
 import hashlib
-import math
 import os
 import shutil
 import subprocess
@@ -44,7 +43,9 @@ FUNCTIONS = {"tau": ("q", "qd", "qdd"), "tau_nog": ("q", "qd", "qdd"), "mass": (
              "bias": ("q", "qd"), "grav": ("q",), "fd": ("q", "qd", "tau")}
 """Generated functions and their inputs (each a 3-vector per state); ``tau_nog`` omits gravity."""
 _PREFIX = "ftc_arm_"
-_F64 = np.dtype(np.float64)
+CAPACITY = 1024
+"""Largest batch copied into the library's own buffer; larger ones are passed in place."""
+_F64, _ONE = np.dtype(np.float64), (3,)
 
 
 def _fixed_rotations() -> NDArray[np.float64]:
@@ -166,8 +167,35 @@ def _wrapper(name: str, fn) -> str:
             f"    if ({_PREFIX}{name}(arg, res, iw, w, 0)) return 1;\n  }}\n  return 0;\n}}\n")
 
 
+def _buffers() -> str:
+    """The library's own buffer (three ``(CAPACITY, 3)`` inputs, then the output) and a test for
+    non-finite entries (all exponent bits set) that the compiler can vectorise (no early exit)."""
+    return (f"\n#include <string.h>\nstatic casadi_real {_PREFIX}io[{18 * CAPACITY}];\n"
+            f"void* {_PREFIX}buffer(void) {{ return {_PREFIX}io; }}\n"
+            f"static int {_PREFIX}nonfinite(const casadi_real* x, long long m) {{\n"
+            f"  unsigned long long bad = 0, u;\n"
+            f"  for (long long i = 0; i < m; ++i) {{\n"
+            f"    memcpy(&u, x + i, sizeof u); bad |= (~u & 0x7ff0000000000000ULL) == 0;\n  }}\n"
+            f"  return bad != 0;\n}}\n")
+
+
+def _buffered(name: str) -> str:
+    """``name_buf(n)``: the first ``n`` states of the buffers' inputs, each checked finite before
+    anything is evaluated (returns ``1 + k`` for the first input ``k`` that is not), evaluated into
+    the output buffer; ``name_one()`` is ``n = 1``, without an argument for ctypes to convert."""
+    n_in = len(FUNCTIONS[name])
+    ins = ", ".join(f"{_PREFIX}io + {3 * CAPACITY * k}" for k in range(n_in))
+    return (f"\nint {_PREFIX}{name}_buf(long long n) {{\n"
+            f"  if (n < 0 || n > {CAPACITY}) return -1;\n"
+            f"  for (int k = 0; k < {n_in}; ++k)\n"
+            f"    if ({_PREFIX}nonfinite({_PREFIX}io + {3 * CAPACITY} * k, 3 * n)) return 1 + k;\n"
+            f"  return {_PREFIX}{name}_loop({ins}, {_PREFIX}io + {9 * CAPACITY}, n) ? -2 : 0;\n}}\n"
+            f"int {_PREFIX}{name}_one(void) {{ return {_PREFIX}{name}_buf(1); }}\n")
+
+
 def c_source(arm: ArmParameters) -> str:
-    """The generated C of :func:`sx_functions` with one batch loop per function appended."""
+    """The generated C of :func:`sx_functions` with one batch loop per function appended, and the
+    buffered entry points of :func:`_buffered`."""
     import casadi as ca
 
     fns = sx_functions(arm)
@@ -177,7 +205,8 @@ def c_source(arm: ArmParameters) -> str:
             gen.add(fn)
         path = Path(gen.generate(tmp + os.sep))
         source = path.read_text()
-    return source + "".join(_wrapper(name, fn) for name, fn in fns.items())
+    return source + "".join(_wrapper(name, fn) for name, fn in fns.items()) + _buffers() \
+        + "".join(_buffered(name) for name in fns)
 
 
 def compiler() -> str | None:
@@ -225,7 +254,10 @@ class CompiledDynamics:
     """The compiled functions of one arm, called through :mod:`ctypes`.
 
     Methods mirror :mod:`ftcbook.arm.newton_euler`: states ``(3,)`` or ``(B, 3)``, validated
-    (shape, finiteness) before the C code is called.
+    (shape, finiteness) before anything is evaluated. Arrays of up to :data:`CAPACITY` states are
+    copied into the library's own buffer (shared by the objects of one arm: not thread-safe) and
+    evaluated by entry points with no pointer to convert (ctypes takes ~0.15 us for each), which
+    check them finite first; see :func:`_entry`.
 
     Raises
     ------
@@ -241,14 +273,23 @@ class CompiledDynamics:
         self.arm = arm
         self.library = build(c_source(arm), cc)
         self._lib = ctypes.CDLL(str(self.library))
-        self._loops = {}
+        pylib = ctypes.PyDLL(str(self.library))     # keeps the GIL: for the short buffered calls
+        self._loops, self._one, self._buf = {}, {}, {}
         for name, inputs in FUNCTIONS.items():
-            fn = getattr(self._lib, f"{_PREFIX}{name}_loop")
-            fn.argtypes = [ctypes.c_void_p] * (len(inputs) + 1) + [ctypes.c_longlong]
-            fn.restype = ctypes.c_int
-            self._loops[name] = fn
-        self._x, self._y = np.zeros(9), np.zeros(9)     # one state: three inputs, the output
-        self._ptr = [self._x[3 * k:].ctypes.data for k in range(3)] + [self._y.ctypes.data]
+            for table, lib, suffix, args in (
+                    (self._loops, self._lib, "loop",
+                     [ctypes.c_void_p] * (len(inputs) + 1) + [ctypes.c_longlong]),
+                    (self._one, pylib, "one", []), (self._buf, pylib, "buf", [ctypes.c_longlong])):
+                fn = getattr(lib, f"{_PREFIX}{name}_{suffix}")
+                fn.argtypes, fn.restype = args, ctypes.c_int
+                table[name] = fn
+        buffer = getattr(pylib, f"{_PREFIX}buffer")
+        buffer.restype = ctypes.c_void_p
+        io = np.ctypeslib.as_array((ctypes.c_double * (18 * CAPACITY)).from_address(buffer()))
+        self._in, out = io[:9 * CAPACITY].reshape(3, CAPACITY, 3), io[9 * CAPACITY:]
+        vectors, matrices = out[:3 * CAPACITY].reshape(CAPACITY, 3), out.reshape(CAPACITY, 3, 3)
+        self._outs = {name: matrices if name == "mass" else vectors for name in FUNCTIONS}
+        self._fast = {name: _entry(self, name) for name in FUNCTIONS}
 
     def external(self, name: str):
         """The compiled function ``name`` (of :data:`FUNCTIONS`) as a ``casadi.external``."""
@@ -256,35 +297,17 @@ class CompiledDynamics:
 
         return ca.external(_PREFIX + name, str(self.library))
 
-    def _call(self, name: str, xs: tuple, names: tuple[str, ...],
-              width: tuple[int, ...] = (3,)) -> NDArray[np.float64]:
-        """Validate the states ``xs`` and evaluate ``name`` on them in C.
-
-        Plain float64 arrays take a short path: a single ``(3,)`` state per input is copied into
-        preallocated buffers (no allocation but the result) and checked finite by one dot product
-        (an overflow there, or any other kind of input, sends it through
-        :func:`ftcbook.book.checks.as_batch`); a C-contiguous ``(B, 3)`` batch is passed as it is.
-        (A dot product over a batch would call a threaded BLAS: slower on a busy machine.)
-        """
-        x, n_in = self._x, len(xs)
-        if all(type(a) is np.ndarray and a.dtype is _F64 and a.shape == (3,) for a in xs):
-            x[:3] = xs[0]
-            if n_in > 1:
-                x[3:6] = xs[1]
-                if n_in > 2:
-                    x[6:] = xs[2]
-            if math.isfinite(x.dot(x)):
-                self._check(name, self._loops[name](*self._ptr[:n_in], self._ptr[3], 1))
-                return self._y.reshape(3, 3).copy() if width == (3, 3) else self._y[:3].copy()
-            x[:] = 0.0
-        single, ins = False, xs
+    def _call(self, name: str, xs: tuple) -> NDArray[np.float64]:
+        """``name`` on inputs :func:`_entry` does not take, validated by
+        :func:`ftcbook.book.checks.as_batch` unless finite C-contiguous float64 ``(B, 3)``."""
+        single, ins, names = False, xs, FUNCTIONS[name]
         if not all(type(a) is np.ndarray and a.dtype is _F64 and a.ndim == 2 and a.shape[1] == 3
                    and a.flags.c_contiguous and len(a) == len(xs[0])
                    and np.isfinite(a).all() for a in xs):
             batches = [as_batch(a, 3, n) for a, n in zip(xs, names, strict=True)]
             same_batch(*(b for b, _ in batches), names=names)
             single, ins = batches[0][1], [np.ascontiguousarray(b) for b, _ in batches]
-        out = np.empty((len(ins[0]), *width))
+        out = np.empty((len(ins[0]), *self._outs[name].shape[1:]))
         status = self._loops[name](*(a.ctypes.data for a in ins), out.ctypes.data, len(out))
         self._check(name, status)
         return out[0] if single else out
@@ -297,23 +320,92 @@ class CompiledDynamics:
     def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
                          gravity: bool = True) -> NDArray[np.float64]:
         """``tau = M qdd + V + G`` (3.17); as :func:`ftcbook.arm.newton_euler.inverse_dynamics`."""
-        return self._call("tau" if gravity else "tau_nog", (q, qd, qdd), ("q", "qd", "qdd"))
+        return self._fast["tau" if gravity else "tau_nog"](q, qd, qdd)
 
     def mass_matrix(self, q: ArrayLike) -> NDArray[np.float64]:
         """``M(q)`` (3.26), ``(3, 3)`` or ``(B, 3, 3)``."""
-        return self._call("mass", (q,), ("q",), (3, 3))
+        return self._fast["mass"](q)
 
     def bias_terms(self, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]:
         """Coriolis and centrifugal torques ``V(q, qd)`` (3.26)."""
-        return self._call("bias", (q, qd), ("q", "qd"))
+        return self._fast["bias"](q, qd)
 
     def gravity_torques(self, q: ArrayLike) -> NDArray[np.float64]:
         """Gravity torques ``G(q)`` (3.26)."""
-        return self._call("grav", (q,), ("q",))
+        return self._fast["grav"](q)
 
     def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
         """``qdd = M^{-1}(tau - V - G)`` (3.26), by a Cholesky solve in the generated code."""
-        return self._call("fd", (q, qd, tau), ("q", "qd", "tau"))
+        return self._fast["fd"](q, qd, tau)
+
+
+def _entry(dyn: CompiledDynamics, name: str):
+    """``name`` of ``dyn`` as a function of its inputs: arrays of one shape, ``(3,)`` or ``(B, 3)``
+    with ``B <= CAPACITY``, are copied (converted to float64 as :func:`numpy.asarray` would) into
+    the library's buffer and evaluated by ``name_one()`` or ``name_buf(B)``, which check them
+    finite before evaluating; anything else, or a non-finite input (status ``1 + k``), goes
+    through ``dyn._call`` (looked up then), which raises the ``ValueError`` naming it.
+
+    Written out for one, two and three inputs: a loop over the inputs would cost more than the
+    rest of the call (1-2 us for a single state).
+    """
+    one, buf, out = dyn._one[name], dyn._buf[name], dyn._outs[name]
+    b0, b1, b2 = dyn._in
+    r0, r1, r2, y = b0[0], b1[0], b2[0], out[0]
+    if len(FUNCTIONS[name]) == 1:
+        def fast(a):
+            try:
+                shape = a.shape
+                if shape == _ONE:
+                    r0[...] = a
+                    if not one():
+                        return y.copy()
+                elif len(shape) == 2 and shape[1] == 3 and shape[0] <= CAPACITY:
+                    b0[:shape[0]] = a
+                    if not buf(shape[0]):
+                        return out[:shape[0]].copy()
+            except (AttributeError, TypeError, ValueError):   # not numeric arrays
+                pass
+            return dyn._call(name, (a,))
+    elif len(FUNCTIONS[name]) == 2:
+        def fast(a, b):
+            try:
+                shape = a.shape
+                if shape == _ONE == b.shape:
+                    r0[...] = a
+                    r1[...] = b
+                    if not one():
+                        return y.copy()
+                elif shape == b.shape and len(shape) == 2 and shape[1] == 3 \
+                        and shape[0] <= CAPACITY:
+                    b0[:shape[0]] = a
+                    b1[:shape[0]] = b
+                    if not buf(shape[0]):
+                        return out[:shape[0]].copy()
+            except (AttributeError, TypeError, ValueError):
+                pass
+            return dyn._call(name, (a, b))
+    else:
+        def fast(a, b, c):
+            try:
+                shape = a.shape
+                if shape == _ONE == b.shape == c.shape:
+                    r0[...] = a
+                    r1[...] = b
+                    r2[...] = c
+                    if not one():
+                        return y.copy()
+                elif shape == b.shape == c.shape and len(shape) == 2 and shape[1] == 3 \
+                        and shape[0] <= CAPACITY:
+                    b0[:shape[0]] = a
+                    b1[:shape[0]] = b
+                    b2[:shape[0]] = c
+                    if not buf(shape[0]):
+                        return out[:shape[0]].copy()
+            except (AttributeError, TypeError, ValueError):
+                pass
+            return dyn._call(name, (a, b, c))
+    return fast
 
 
 _COMPILED: dict[tuple, CompiledDynamics | None] = {}

@@ -76,6 +76,8 @@ FORMATS: dict[str, dict[str, str]] = {
                  "floor (ns/state)": ".1f", "ours / floor": ".1f"},
     "invariant sets": {"ε": ".0e", "ours (ms)": ".2f", "baseline (ms)": ".1f",
                        "baseline / ours": ".0f"},
+    "invariant sets by dimension": {"ours (ms)": ".3f", "floor (ms)": ".3f",
+                                    "ours / floor": ".1f", "floor GFLOP/s": ".2f"},
     "governor": {"median ms": ".1f", "p95 ms": ".1f", "max ms": ".0f", "median / dual's": ".2f"},
     "replanning": {"sweep ms": ".2f", "receding ms": ".2f", "receding, compiled ms": ".2f",
                    "IPOPT ms": ".2f", "IPOPT / compiled": ".1f"},
@@ -175,6 +177,15 @@ def invariant_set_rows(rpi: dict[str, Any]) -> list[dict[str, Any]]:
     from ftcbook.fdi.study import bench_rows
 
     return bench_rows(rpi)
+
+
+def invariant_set_scaling_rows(rpi: dict[str, Any]) -> list[dict[str, Any]]:
+    """Per state dimension ``n`` (random Schur ``A``, unit box ``W``): ``s``, the set's
+    generators, ms of ours and of the support-function floor, their ratio and the floor's rate."""
+    return [{"n": c["n"], "s": c["s"], "generators": c["generators"],
+             "ours (ms)": 1e3 * c["seconds_ours"], "floor (ms)": 1e3 * c["seconds_floor"],
+             "ours / floor": c["ratio_ours_over_floor"], "floor GFLOP/s": c["floor_gflops"]}
+            for c in rpi["scaling"]["cases"]]
 
 
 def governor_rows(timing: dict[str, Any], baselines: dict[str, Any]) -> list[dict[str, Any]]:

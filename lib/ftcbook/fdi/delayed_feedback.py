@@ -95,7 +95,7 @@ def lmi_delayed_feedback(A: ArrayLike, B: ArrayLike, tau: int,
         prob.solve(solver=cp.CLARABEL)
     except cp.error.SolverError as err:
         raise InfeasibleDesign(f"Clarabel failed on the delayed-feedback LMI (rho = {rho}, "
-                               f"tau = {tau}): {err}") from err
+                               f"tau = {tau}): {err}; no K is certified this way") from err
     if prob.status != cp.OPTIMAL:
         raise InfeasibleDesign(f"the delayed-feedback LMI is {prob.status} for rho = {rho}, "
                                f"tau = {tau}: no K is certified this way")

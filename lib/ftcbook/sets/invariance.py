@@ -11,8 +11,11 @@ such that ``alpha/(1-alpha) F_s`` fits in the ``eps``-ball of the infinity norm;
 ``Omega = (1-alpha)^{-1} F_s`` is RPI and ``F_inf subset Omega subset F_inf (+) B_inf(eps)``.
 Because ``W`` is a zonotope, ``F_s`` is the zonotope with generators ``[G, AG, ..., A^{s-1}G]``
 (``s m`` columns; Minkowski sums are concatenations), both tests are closed-form support
-functions (``A^s W subset alpha W`` on the facet normals of ``W``, exact for zonotopes) and no
-polytope operation is ever performed: this is why it is fast (``pipelines/bench_rpi.py``).
+functions of the blocks ``A^i G`` (``A^s W subset alpha W`` on the facet normals of ``W``, exact
+for zonotopes, in closed form ``H = G^{-1}`` when ``W`` is a parallelotope such as a box), the
+candidate ``s`` are tested in doubling batches from one product each, ``Omega`` is formed once at
+the end and no polytope operation is ever performed: this is why it is fast
+(``pipelines/bench_rpi.py`` times it against vertex enumeration and the support-function floor).
 
 Two extensions, both exact:
 
@@ -122,62 +125,88 @@ def _system(A: ArrayLike, W: Zonotope, B: ArrayLike | None) -> tuple[NDArray, Zo
     return A, Wx
 
 
-def _powers(A: NDArray, K: int) -> NDArray:
-    """The stack ``[A^0, ..., A^{K-1}]``, shape (K, n, n), by doubling (``log2 K`` products)."""
-    Pw = np.eye(A.shape[0])[None]
+def _facets(G: NDArray) -> tuple[NDArray, NDArray] | None:
+    """Facet normals ``H`` and offsets ``h`` of the symmetric zonotope ``G B_inf``, or ``None``
+    if it is not full-dimensional. A parallelotope (``G`` square and invertible; a box ``W``
+    under an invertible ``B``) has ``H = G^{-1}``, ``h = 1`` in closed form; otherwise the facets
+    are enumerated (:meth:`Zonotope.halfspaces`)."""
+    n, m = G.shape
+    if m == n:
+        try:
+            Ginv = np.linalg.inv(G)
+        except np.linalg.LinAlgError:
+            return None
+        # Condition number in the infinity norm; beyond 1e10 the facets are not trustworthy.
+        if np.abs(Ginv).sum(axis=1).max() * np.abs(G).sum(axis=1).max() < 1e10:
+            return Ginv, np.ones(n)
+        return None
+    if m < n or np.linalg.matrix_rank(G) < n:
+        return None
+    return Zonotope(np.zeros(n), G).halfspaces()
+
+
+def _search(A: NDArray, G: NDArray, test: Callable[[NDArray, int], NDArray], max_s: int,
+            what: str) -> tuple[int, NDArray]:
+    """Smallest ``s <= max_s`` that passes ``test``, with the blocks ``[G, AG, ..., A^s G]``.
+
+    The blocks sit side by side in one ``(n, (s+1) m)`` matrix (the generators of ``F_{s+1}``)
+    and double in number by one matrix product per doubling; ``test(new, first)`` sees only the
+    blocks not tested before (``A^i G`` for ``i = first, first + 1, ...``, as an ``(n, k, m)``
+    view) and returns a boolean per block. Testing starts at 64 blocks, so small ``s`` cost one
+    test.
+    """
+    n, m = G.shape
+    F = G
     AK = A
-    while Pw.shape[0] < K:
-        Pw = np.concatenate([Pw, AK @ Pw])
-        AK = AK @ AK
-    return Pw[:K]
-
-
-def _flat(P: NDArray) -> NDArray:
-    """Blocks ``P[i]`` (shape (s, n, m)) side by side: the (n, s m) matrix ``[P_0, ...]``."""
-    s, n, m = P.shape
-    return P.transpose(1, 0, 2).reshape(n, s * m)
-
-
-def _first(test: Callable[[int], NDArray], max_s: int, what: str) -> int:
-    """Smallest ``s <= max_s`` with ``test(K + 1)[s]`` true, where ``test(K + 1)`` evaluates the
-    candidates ``0..K`` in one batch; ``K`` doubles from 64 until one passes."""
-    K = 64
+    done = 0
     while True:
-        K = min(K, max_s)
-        ok = np.flatnonzero(test(K + 1))
-        if ok.size:
-            return int(ok[0])
-        if K >= max_s:
+        while F.shape[1] < min(2 * max(done, 32), max_s + 1) * m:
+            F = np.concatenate([F, AK @ F], axis=1)
+            AK = AK @ AK
+        new = F[:, done * m:(max_s + 1) * m]
+        hit = np.flatnonzero(test(new.reshape(n, -1, m), done))
+        if hit.size:
+            s = done + int(hit[0])
+            return s, F[:, :(s + 1) * m]
+        done += new.shape[1] // m
+        if done > max_s:
             raise ValueError(f"no s <= {max_s} satisfies {what}; A is too close to instability "
                              f"or eps too small")
-        K *= 2
 
 
-def _rkkm(A: NDArray, G: NDArray, stop: Callable[[NDArray, NDArray], NDArray],
-          max_s: int) -> tuple[int, float, NDArray]:
-    """Algorithm 1 core for the symmetric full-dimensional ``W = G B_inf``.
+def _rkkm(A: NDArray, G: NDArray, facets: tuple[NDArray, NDArray],
+          stop: Callable[[NDArray, NDArray], NDArray],
+          max_s: int) -> tuple[int, float, float, NDArray]:
+    """Algorithm 1's search, by support functions of ``A^i W`` alone (``W = G B_inf``).
 
-    Returns ``s``, ``alpha`` and ``F_s``'s generators ``[G, AG, ..., A^{s-1} G]`` at the first
-    ``s >= 1`` with ``alpha < 1`` and ``stop(alpha, M(s))``. Here ``alpha = alpha_o(s)``, the
-    smallest ``alpha`` with ``A^s W subset alpha W``, is evaluated exactly on the facet normals
-    ``a`` of ``W``: ``alpha_o(s) = max_a ||(A^s G)^T a||_1 / h_W(a)``; and
-    ``M(s) = max_j h_{F_s}(+-e_j)``, as in RKKM05's Algorithm 1.
-    All candidate ``s`` up to a bound are tested in one batch (powers by doubling).
+    Returns ``s``, ``alpha``, ``M(s)`` and the generators ``[G, ..., A^s G]`` at the first
+    ``s >= 1`` with ``alpha < 1`` and ``stop(alpha, M)``. Here ``alpha = alpha_o(s)``, the
+    smallest ``alpha`` with ``A^s W subset alpha W``, is exact on the facets ``H x <= h`` of
+    ``W``: ``alpha_o(s) = max_a h_{A^s W}(a) / h_W(a)`` with ``h_{A^s W}(a) = ||(A^s G)^T a||_1``;
+    and ``M(s) = max_j h_{F_s}(+-e_j) = max_j sum_{i<s} ||e_j^T A^i G||_1``, as in RKKM05's
+    Algorithm 1. Both come from one product with ``[H / h; I]``; nothing else is formed.
     """
-    H, h = Zonotope(np.zeros(A.shape[0]), G).halfspaces()
-    cache: dict[str, NDArray] = {}
+    H, h = facets
+    n = A.shape[0]
+    D = np.vstack([H / h[:, None], np.eye(n)])
+    state = {"row": np.zeros((n, 1))}  # |.|-row sums of the blocks tested so far
 
-    def test(K: int) -> NDArray:
-        P = _powers(A, K) @ G  # (K, n, m): A^i G, i < K
-        alpha = (np.abs(H @ P).sum(axis=2) / h).max(axis=1)  # alpha_o(i)
-        M = np.concatenate([[0.0], np.cumsum(np.abs(P[:-1]).sum(axis=2), axis=0).max(axis=1)])
+    def test(new: NDArray, first: int) -> NDArray:
+        k = new.shape[1]
+        supp = np.abs(D @ new.reshape(n, -1)).reshape(D.shape[0], k, -1).sum(axis=2)
+        alpha = supp[:-n].max(axis=0)
+        cum = np.cumsum(supp[-n:], axis=1)
+        cum += state["row"]  # sum_{i <= first + j}
+        M = np.concatenate([state["row"], cum[:, :-1]], axis=1).max(axis=0)  # M(first + j)
         ok = (alpha < 1) & stop(alpha, M)
-        ok[0] = False
-        cache.update(P=P, alpha=alpha)
+        if first == 0:
+            ok[0] = False
+        state.update(row=cum[:, -1:], alpha=alpha, M=M, first=first)
         return ok
 
-    s = _first(test, max_s, "the stopping test of Algorithm 1")
-    return s, float(cache["alpha"][s]), _flat(cache["P"][:s])
+    s, F = _search(A, G, test, max_s, "the stopping test of Algorithm 1")
+    j = s - state["first"]
+    return s, float(state["alpha"][j]), float(state["M"][j]), F
 
 
 def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None,
@@ -186,6 +215,8 @@ def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None
 
     Algorithm 1 of Rakovic, Kerrigan, Kouramas & Mayne (2005) on zonotopes (see the module
     docstring; the paper computes its sets ``S~^i`` and ``S^tau_z`` of Sec. 2.3 this way).
+    ``s`` and ``alpha`` come from support functions of ``A^i W`` alone; ``Omega`` is formed once,
+    at the end.
 
     Parameters
     ----------
@@ -220,33 +251,36 @@ def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None
     A, Wx = _system(A, W, B)
     n = A.shape[0]
     offset = np.linalg.solve(np.eye(n) - A, Wx.center)
-    G = Wx.reduce_parallel().generators
+    G = Wx.generators
+    if G.shape[1] != n or not np.abs(G).sum(axis=0).all():
+        G = Wx.reduce_parallel().generators
     if G.shape[1] == 0:
         return MRPIOuter(Zonotope(offset, np.zeros((n, 0))), 0, 0.0, 0.0,
                          time.perf_counter() - t0, "point")
-    if np.linalg.matrix_rank(G) == n:
-        s, alpha, Fs = _rkkm(A, G, lambda a, M: a * M <= eps * (1 - a), max_s)
-        Omega = Zonotope(offset, Fs / (1 - alpha)).reduce_parallel()
-        certified = alpha / (1 - alpha) * float(np.abs(Fs).sum(axis=1).max())
-        return MRPIOuter(Omega, s, alpha, certified, time.perf_counter() - t0, "rkkm2005")
+    facets = _facets(G)
+    if facets is not None:
+        s, alpha, M, F = _rkkm(A, G, facets, lambda a, M: a * M <= eps * (1 - a), max_s)
+        Fs = Zonotope._trusted(offset, F[:, :s * G.shape[1]] / (1 - alpha))
+        return MRPIOuter(Fs.reduce_parallel(), s, alpha, alpha / (1 - alpha) * M,
+                         time.perf_counter() - t0, "rkkm2005")
     # Not full-dimensional: Omega = F_s (+) A^s X with X RPI for the enlarged W (+) r B_inf.
     r = float(np.abs(G).sum(axis=1).max())
-    _, ax, FX = _rkkm(A, np.hstack([G, r * np.eye(n)]), lambda a, M: a <= AUX_ALPHA, max_s)
-    GX = FX / (1 - ax)
-    cache: dict[str, NDArray] = {}
+    GW = np.hstack([G, r * np.eye(n)])
+    sx, ax, _, FX = _rkkm(A, GW, Zonotope(np.zeros(n), GW).halfspaces(),
+                          lambda a, M: a <= AUX_ALPHA, max_s)
+    GX = FX[:, :sx * GW.shape[1]] / (1 - ax)
+    tails: dict[int, float] = {}
 
-    def small_tail(K: int) -> NDArray:
-        Pw = _powers(A, K)
-        tail = np.abs(Pw @ GX).sum(axis=2).max(axis=1)  # max_j h_{A^s X}(+-e_j)
-        cache.update(Pw=Pw, tail=tail)
+    def small_tail(new: NDArray, first: int) -> NDArray:  # max_j h_{A^s X}(+-e_j) <= eps
+        tail = np.abs(new @ GX).sum(axis=2).max(axis=0)  # new[:, j] = A^{first + j}
+        tails.update(enumerate(tail, start=first))
         return tail <= eps
 
-    s = _first(small_tail, max_s, "A^s X subset B_inf(eps)")
-    Pw = cache["Pw"]
-    gens = [_flat(Pw[:s] @ G), Pw[s] @ GX] if s else [GX]
+    s, Pw = _search(A, np.eye(n), small_tail, max_s, "A^s X subset B_inf(eps)")
+    Pw = Pw.reshape(n, s + 1, n)  # Pw[:, i] = A^i
+    gens = [(Pw[:, :s] @ G).reshape(n, -1), Pw[:, s] @ GX]
     Omega = Zonotope(offset, np.hstack(gens)).reduce_parallel()
-    return MRPIOuter(Omega, s, ax, float(cache["tail"][s]), time.perf_counter() - t0,
-                     "rkkm2005+tail")
+    return MRPIOuter(Omega, s, ax, tails[s], time.perf_counter() - t0, "rkkm2005+tail")
 
 
 def verify_rpi(A: ArrayLike, W: Zonotope, Omega: Zonotope, B: ArrayLike | None = None,

@@ -57,6 +57,23 @@ def _matrix(M: ArrayLike, cols: int, name: str) -> NDArray[np.float64]:
     return M
 
 
+def _group_rows(X: NDArray) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Groups of equal rows of ``X``, as ``np.unique(X, axis=0, return_index=True,
+    return_inverse=True)`` gives them (groups in lexicographic order, each represented by its
+    first row), by one stable ``lexsort``: ``np.unique`` with ``axis`` goes through a structured
+    view that costs ~4x more on the few hundred rows of an mRPI set. Returns ``(first, label)``."""
+    if X.shape[0] == 0:
+        return np.zeros(0, np.intp), np.zeros(0, np.intp)
+    order = np.lexsort(X.T[::-1])
+    S = X[order]
+    new = np.empty(S.shape[0], bool)
+    new[0] = True
+    np.logical_or.reduce(S[1:] != S[:-1], axis=1, out=new[1:])
+    label = np.empty(S.shape[0], np.intp)
+    label[order] = np.cumsum(new) - 1
+    return order[new], label
+
+
 def _normals(sub: NDArray) -> NDArray:
     """Unit normals of the hyperplanes spanned by ``sub[k]`` (shape (K, n, n-1)), dropping
     linearly dependent subsets: the generalised cross product (signed ``(n-1)``-minors)."""
@@ -107,6 +124,17 @@ class Zonotope:
         G.flags.writeable = False
         self._c = c
         self._G = G
+
+    @classmethod
+    def _trusted(cls, c: NDArray[np.float64], G: NDArray[np.float64]) -> Zonotope:
+        """A zonotope from arrays the library computed from a validated one (finite, shapes
+        right, float64, owned): no copy and no check, the fast path of :meth:`reduce_parallel`
+        and :func:`ftcbook.sets.invariance.mrpi_outer`."""
+        Z = cls.__new__(cls)
+        c.flags.writeable = False
+        G.flags.writeable = False
+        Z._c, Z._G = c, G
+        return Z
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -291,9 +319,11 @@ class Zonotope:
         G = self._G
         if G.shape[1] == 0:
             return self
-        norms = np.linalg.norm(G, axis=0)
-        keep = norms > tol * norms.max() if norms.max() > 0 else np.zeros_like(norms, bool)
-        G, norms = G[:, keep], norms[keep]
+        norms = np.sqrt(np.einsum("ij,ij->j", G, G))
+        top = norms.max()
+        keep = norms > tol * top if top > 0 else np.zeros_like(norms, bool)
+        if not keep.all():
+            G, norms = G[:, keep], norms[keep]
         if G.shape[1] == 0:
             return Zonotope(self._c, np.zeros((self.dim, 0)))
         U = G / norms
@@ -301,12 +331,10 @@ class Zonotope:
         sign = np.sign(U[first, np.arange(U.shape[1])])
         U = U * sign
         decimals = max(0, int(-np.floor(np.log10(tol))))
-        _, first_of, label = np.unique(np.round(U.T, decimals), axis=0, return_index=True,
-                                       return_inverse=True)
-        label = label.ravel()
+        first_of, label = _group_rows(np.round(U.T, decimals))
         length = np.bincount(label, weights=norms)
         # Representative direction: the first member of each group (exact when truly parallel).
-        return Zonotope(self._c, U[:, first_of] * length)
+        return Zonotope._trusted(self._c, U[:, first_of] * length)
 
     def vertices_2d(self) -> NDArray[np.float64]:
         """Vertices of a planar zonotope in counter-clockwise order, shape (k, 2).
@@ -361,7 +389,7 @@ class Zonotope:
         N = np.vstack(list(Z.facet_normal_chunks(max_subsets)))
         first = np.argmax(np.abs(N) > 1e-6, axis=1)
         N = N * np.sign(N[np.arange(N.shape[0]), first])[:, None]
-        _, uniq = np.unique(np.round(N, 10), axis=0, return_index=True)
+        uniq, _ = _group_rows(np.round(N, 10))
         N = N[np.sort(uniq)]
         H = np.vstack([N, -N])
         return H, Z.support(H)
