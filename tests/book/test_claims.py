@@ -34,3 +34,33 @@ def test_export_only_when_the_builder_asks(tmp_path, monkeypatch):
     assert data["source_label"] == "paper"
     assert data["rows"] == [{"claim": "P > 0", "where": "eq. 3", "source": "yes", "ours": "no",
                              "verdict": "does not hold"}]
+
+
+def test_targets_are_kept_apart_and_counts_are_exact(tmp_path, monkeypatch):
+    import json
+
+    from ftcbook.book.claims import ClaimNotShown
+
+    t = ClaimsTable("paper")
+    t.add("P > 0", "eq. 3", "yes", "yes", "holds")
+    t.target("10x faster than vertices", "issue 17", "12x", "met", evidence=12 >= 10)
+    with pytest.raises(ClaimNotShown, match="target '100x'"):
+        t.target("100x", "issue 17", "12x", "met", evidence=12 >= 100)
+    with pytest.raises(ValueError, match="verdict"):
+        t.target("x", "y", "z", "")
+    t.expect(1, 1)
+    with pytest.raises(ClaimNotShown, match="expected 2 claims and 1 targets; recorded 1 and 1"):
+        t.expect(2, 1)
+    with pytest.raises(ClaimNotShown, match="recorded 1 and 1"):
+        t.expect(1)
+    md = t.markdown().splitlines()
+    assert md[2].startswith("| P > 0 |") and "| target | set by | ours | verdict |" in md
+    assert md[-1] == "| 10x faster than vertices | issue 17 | 12x | met |"
+    assert len(t) == 1
+    monkeypatch.setenv("FTCBOOK_CLAIMS_DIR", str(tmp_path))
+    monkeypatch.setenv("FTCBOOK_CHAPTER", "01_x")
+    t.export()
+    data = json.loads((tmp_path / "01_x.json").read_text())
+    assert data["targets"] == [{"target": "10x faster than vertices", "set by": "issue 17",
+                                "ours": "12x", "verdict": "met"}]
+    assert len(data["rows"]) == 1

@@ -254,7 +254,7 @@ def write_claims_page(book: list[Chapter], claims_dir: Path, out_dir: Path) -> P
         "# Claims checked, chapter by chapter\n\nEvery numeric claim of the sources, as the "
         "chapters checked it when this book was built: the source's value, ours, and the "
         "verdict. Each row is backed by an assertion in its chapter.")]
-    total = 0
+    total = n_targets = 0
     book = [c for c in book if c.has_claims]
     for c in book:
         f = claims_dir / f"{c.stem}.json"
@@ -268,9 +268,20 @@ def write_claims_page(book: list[Chapter], claims_dir: Path, out_dir: Path) -> P
                 "|---|---|---|---|---|")
         body = "\n".join("| " + " | ".join(r[k] for k in ("claim", "where", "source", "ours",
                                                            "verdict")) + " |" for r in rows)
+        targets = data.get("targets", [])
+        n_targets += len(targets)
+        apart = ""
+        if targets:
+            apart = ("\n\nThe book's own targets in this chapter (not claims of a source):\n\n"
+                     "| target | set by | ours | verdict |\n|---|---|---|---|\n"
+                     + "\n".join("| " + " | ".join(r[k] for k in ("target", "set by", "ours",
+                                                                  "verdict")) + " |"
+                                  for r in targets))
         cells.append(nbformat.v4.new_markdown_cell(
-            f"## [{c.title}]({c.stem}.html)\n\n{len(rows)} claims.\n\n{head}\n{body}"))
-    cells[0].source += f" {total} claims in {len(book)} chapters."
+            f"## [{c.title}]({c.stem}.html)\n\n{len(rows)} claims, {len(targets)} targets."
+            f"\n\n{head}\n{body}{apart}"))
+    cells[0].source += (f" {total} claims in {len(book)} chapters; apart from them, the book's "
+                        f"own {n_targets} targets.")
     page = out_dir / "claims.html"
     render(nbformat.v4.new_notebook(cells=cells), page)
     return page

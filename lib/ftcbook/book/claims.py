@@ -1,7 +1,11 @@
-"""The "claims checked" table that ends every chapter.
+"""The "claims checked" table that ends every chapter, and the book's own targets beside it.
 
 Each numeric claim of a source gets a row: what is claimed, where, the source's value, ours, and
-the verdict. A chapter records rows as it proves them and displays the table at the end.
+the verdict. A chapter records rows as it proves them and displays the table at the end. What
+the book sets itself (a speed, a coverage, a margin it aims for) is not a source's claim: it goes
+to a second table, the *targets* (:meth:`ClaimsTable.target`), shown apart. Each chapter states
+how many rows of each it produces (:meth:`ClaimsTable.expect`), so that a row silently lost (a
+branch not taken, a loop over nothing) fails the chapter.
 
 When the book builder executes a chapter it sets ``FTCBOOK_CLAIMS_DIR`` and ``FTCBOOK_CHAPTER``;
 :meth:`ClaimsTable.markdown` then also writes the rows to ``<dir>/<chapter>.json``, from which
@@ -29,6 +33,8 @@ class ClaimsTable:
 
     source_label: str = "source"
     rows: list[tuple[str, str, str, str, str]] = field(default_factory=list)
+    targets: list[tuple[str, str, str, str]] = field(default_factory=list)
+    """The book's own targets: ``(target, set by, ours, verdict)``."""
 
     def add(self, what: str, where: str, theirs: str, ours: str, verdict: str,
             evidence: object = True) -> None:
@@ -47,6 +53,25 @@ class ClaimsTable:
                                 f"{ours}")
         self.rows.append(cells)  # type: ignore[arg-type]
 
+    def target(self, what: str, set_by: str, ours: str, verdict: str,
+               evidence: object = True) -> None:
+        """Record one of the book's own targets (``set_by``: the issue, design rule or chapter
+        that sets it), checked like a claim: false ``evidence`` raises :class:`ClaimNotShown`."""
+        cells = tuple(str(c).replace("|", "\\|") for c in (what, set_by, ours, verdict))
+        if not all(c.strip() for c in (cells[0], cells[3])):
+            raise ValueError("a target needs a description and a verdict")
+        if not bool(evidence):
+            raise ClaimNotShown(f"the evidence for target {what!r} ({verdict}) does not hold: "
+                                f"ours = {ours}")
+        self.targets.append(cells)  # type: ignore[arg-type]
+
+    def expect(self, claims: int, targets: int = 0) -> None:
+        """Assert that exactly ``claims`` claim rows and ``targets`` target rows were recorded."""
+        got = (len(self.rows), len(self.targets))
+        if got != (claims, targets):
+            raise ClaimNotShown(f"expected {claims} claims and {targets} targets; recorded "
+                                f"{got[0]} and {got[1]}")
+
     def __len__(self) -> int:
         return len(self.rows)
 
@@ -59,15 +84,24 @@ class ClaimsTable:
         path.parent.mkdir(parents=True, exist_ok=True)
         rows = [dict(zip(("claim", "where", "source", "ours", "verdict"), r, strict=True))
                 for r in self.rows]
+        targets = [dict(zip(("target", "set by", "ours", "verdict"), r, strict=True))
+                   for r in self.targets]
         path.write_text(json.dumps({"chapter": chapter, "source_label": self.source_label,
-                                    "rows": rows}, ensure_ascii=False, indent=1))
+                                    "rows": rows, "targets": targets}, ensure_ascii=False,
+                                   indent=1))
         return path
 
     def markdown(self) -> str:
-        """The table as Markdown (exported for the book's claims page, see the module doc)."""
+        """The claims table as Markdown, then the targets table if there are targets (both
+        exported for the book's claims page, see the module doc)."""
         self.export()
         head = f"| claim | where | {self.source_label} | ours | verdict |\n|---|---|---|---|---|"
-        return "\n".join([head, *("| " + " | ".join(r) + " |" for r in self.rows)])
+        out = [head, *("| " + " | ".join(r) + " |" for r in self.rows)]
+        if self.targets:
+            out += ["", "The book's own targets, apart from the sources' claims:", "",
+                    "| target | set by | ours | verdict |\n|---|---|---|---|",
+                    *("| " + " | ".join(r) + " |" for r in self.targets)]
+        return "\n".join(out)
 
     def show(self) -> None:
         """Display the table in the running notebook (and export it, as :meth:`markdown`)."""
