@@ -15,7 +15,8 @@ MANIFESTS := data/manipulator/workspace_manipulator.manifest.json data/fdi/fdi_c
 # its bounds there depend on the machine's speed.
 UNVERIFIED_MANIFESTS := data/governor/governor_baselines.manifest.json
 BENCH_MANIFESTS := data/manipulator/bench_manipulator.manifest.json data/fdi/bench_rpi.manifest.json \
-	data/campaign/bench_campaign.manifest.json data/governor/bench_governor.manifest.json
+	data/campaign/bench_campaign.manifest.json data/governor/bench_governor.manifest.json \
+	data/replanning/bench_replanning.manifest.json
 # Campaigns run on a local dask.distributed cluster, or on the scheduler given here
 # (`make pipelines DASK_SCHEDULER=tcp://host:8786`; `sync` runs them in process).
 DASK_SCHEDULER ?=
@@ -74,6 +75,7 @@ bench: $(STAMP)  ## re-run every benchmark pipeline now (the book's own build ti
 	$(PY) pipelines/bench_rpi.py --out data/fdi
 	$(PY) pipelines/bench_campaign.py --out data/campaign
 	$(PY) pipelines/bench_governor.py --out data/governor
+	$(PY) pipelines/bench_replanning.py --out data/replanning
 	$(PY) pipelines/bench_book.py --out data/book
 
 verify: $(STAMP)  ## re-run the deterministic pipelines into a temp dir and compare with the manifests

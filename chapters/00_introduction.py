@@ -150,8 +150,9 @@ show_table([[c.number, f"**[{c.title}]({c.stem}.html)**<br>{c.summary}",
 #   round-off. The printed inverse kinematics (3.22)–(3.25) is exact on none of the reachable
 #   targets and (3.18) picks the wrong branch; both are repaired. (3.35) has a sign slip; the
 #   Ackermann and observer gains hold, but observer poles at $-5$ leave the nonlinear arm
-#   locally unstable at some poses, and the full-order observer is not faster than the
-#   reduced-order one.
+#   locally unstable at some poses, and whether the full-order observer converges before the
+#   reduced-order one depends on the reduced-order pole the thesis does not give (and, in the
+#   arm's loop, on the gravity coupling).
 # - **[5](05_fault_matrix_ftc.html)** (4.34) swaps the reaching exponents. The printed $P$ is
 #   indefinite, (4.22) has its sign reversed, and no $P, L$ certifies the printed level $c = 2$;
 #   the SDP certifies $c \le 0.154$. The example runs, but fig. 4.4's fault estimate is not
@@ -355,8 +356,10 @@ show_table(tour.shape_rows(CHAPTERS), index="chapter", fmt=".2f")
 #    notation and numbering and the prose your own. End with a claims table (every chapter
 #    numbered 1–89; front matter and appendices have none): one
 #    `claims.add(what, where, theirs, ours, verdict, evidence=...)` per claim, where `evidence`
-#    is the computed test of the verdict (a false one raises), then `claims.show()` and a short
-#    list of what the chapter adds. Check the chapter's shape against the rules above.
+#    is the computed test of the verdict (a false one raises); the book's own targets (a speed,
+#    a coverage it set itself) go to `claims.target(what, set_by, ours, verdict, evidence=...)`,
+#    shown apart from the sources' claims; then `claims.expect(n_claims, n_targets)` with the
+#    exact counts, `claims.show()` and a short list of what the chapter adds. Check the chapter's shape against the rules above.
 # 4. Anything that takes more than about a minute goes in `pipelines/<name>.py`: an `--out`
 #    argument, fixed seeds, results written with `ftcbook.book.manifest.write_json`, and a
 #    manifest from `write_manifest` (its inputs are computed: the script's import graph and the

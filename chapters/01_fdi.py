@@ -24,12 +24,13 @@ import numpy as np
 from ftcbook.book.claims import ClaimsTable
 from ftcbook.book.manifest import read_json
 from ftcbook.book.tables import show_table
-from ftcbook.fdi import delayed_feedback, figures, lifted, study
+from ftcbook.fdi import delayed_feedback, figure_scale, figures, lifted, study, switched_error
 from ftcbook.fdi import example as ex
 from ftcbook.fdi.design import paper_design
 from ftcbook.fdi.gains import match_printed_gains
 from ftcbook.fdi.references import circle_reference, setpoint_reference
-from ftcbook.fdi.separation import separation_holds, separation_margins
+from ftcbook.fdi.residual_terms import lemma2_readings
+from ftcbook.fdi.separation import obstacle_in_state_plane, separation_margins
 
 claims = ClaimsTable("paper")  # the "claims checked" table, filled as claims are proved
 
@@ -121,8 +122,9 @@ claims.add("K of eq. (32) stabilises the delayed loop (7)", "eq. 32", "yes",
 # radius over $K$ directly (Nelder–Mead from the paper's gain) finds a much faster loop.
 
 # %%
+rho_lmi = 0.95  # the decay rate asked of the LMI, away from its boundary rho = 1
 try:
-    delayed_feedback.lmi_delayed_feedback(ex.A, ex.B, ex.TAU, rho=0.95)
+    delayed_feedback.lmi_delayed_feedback(ex.A, ex.B, ex.TAU, rho=rho_lmi)
     lmi_ok = True
 except delayed_feedback.InfeasibleDesign as err:
     lmi_ok = False
@@ -133,8 +135,9 @@ K_fast, rho_fast = delayed_feedback.minimise_delayed_loop_radius(
 print(f"direct minimisation: K = {np.round(K_fast, 3).tolist()}, spectral radius {rho_fast:.3f} "
       f"(paper: {rho_paper:.3f})")
 claims.add("K from a static-output-feedback LMI", "Sec. 4 (Bara & Boutayeb)", "K of eq. (32)",
-           f"the slack-variable SOF LMI is infeasible for ρ = 0.95; direct minimisation gives "
-           f"ρ = {rho_fast:.3f}", "not reproduced; alternative given",
+           f"the slack-variable SOF LMI is {'feasible' if lmi_ok else 'infeasible'} for "
+           f"ρ = {rho_lmi}; direct minimisation gives ρ = {rho_fast:.3f}",
+           "not reproduced; alternative given",
            evidence=not lmi_ok and rho_fast < rho_paper)
 
 # %% [markdown]
@@ -188,11 +191,55 @@ print("2000 vertex-driven trajectories x 300 steps stay inside each S~^i:", insi
 homo = study.homothety_scalings(design)
 print("homothety (Raković–Fiacchini idea): smallest invariant scaling of each S~^i:",
       np.round(homo, 4))
+eps_max = max(S.eps for S in (*design.estimation, design.tracking))
 claims.add("RPI sets S~^i and S^τ_z (Raković–Fiacchini)", "Sec. 2.3, Fig. 2", "invariant",
-           f"ε ≤ 1e-3 certified, invariance margins ≥ {min_margin:.0e} (exact support-function "
-           "check), no escape in brute force, homothety ≤ 1", "holds",
+           f"ε ≤ {eps_max:.1e} certified, invariance margins ≥ {min_margin:.0e} (exact "
+           f"support-function check), {sum(inside)} of {len(inside)} sets never left in brute "
+           f"force, homothety ≤ {max(homo):.4f}", "holds",
            evidence=min_margin > -1e-9 and eps_ok and all(inside)
            and all(g <= 1 + 1e-9 for g in homo))
+
+# %% [markdown]
+# **The scale of Figs. 2a and 2b.** Every bounded invariant set of a stable system contains the
+# minimal one, so the finite sum $F_s$ of the algorithm bounds from below how narrow *any*
+# invariant set can be (`figure_scale.support_lower_bound`). That makes the figures' axes
+# testable. Fig. 2a is drawn on $\pm 0.5$, yet $\tilde S^2$ reaches about $\pm 0.92$ in
+# $\tilde x_1$, and no invariant set of sensor 2's error is narrower; nor does another gain help:
+# over a grid of pole pairs in $[0.9, 0.95]$ (repeated poles included) the narrowest is a double
+# pole at $0.9$, still about $\pm 0.6$. Fig. 2b's axes, on the other hand, are much wider than
+# our projections of $S^\tau_z$, which lie within $\varepsilon$ of the smallest possible: only a
+# looser outer set fills them, which contradicts nothing.
+
+# %%
+ax2a, ax2b = figure_scale.PRINTED_AXES["2a"], figure_scale.PRINTED_AXES["2b"]
+sc = figure_scale.fig2_scales(design, sensor=1)
+claims.add("Fig. 2a: the S~^i and their box within the axes", "Fig. 2a", f"axes ±{ax2a[0][1]}",
+           f"S~² reaches ±{sc['halfwidth']:.2f} in x~₁; every invariant set of sensor 2's error "
+           f"at least ±{sc['lower']:.2f}; any gain with poles in [0.9, 0.95] at least "
+           f"±{sc['best']:.2f} (poles {np.round(sc['best_poles'], 3).tolist()}, grid)",
+           "does not hold: S~² cannot fit the axes",
+           evidence=min(sc["lower"], sc["best"]) > ax2a[0][1] >= -ax2a[0][0])
+proj, lb_z = sc["projections"], sc["projection_lower"]
+claims.add("Fig. 2b: projections of S^τ_z at the scale of the axes", "Fig. 2b",
+           f"z₁ in {list(ax2b[0])}, z₂ in {list(ax2b[1])}",
+           f"ours ±{proj[0]:.2f} × ±{proj[1]:.2f}; no invariant set narrower than "
+           f"±{lb_z[0]:.2f} × ±{lb_z[1]:.2f}", "smaller than drawn: only looser sets fill the axes",
+           evidence=proj[0] < ax2b[0][1] and proj[1] < ax2b[1][1]
+           and np.all(proj - lb_z <= design.tracking.eps + 1e-9))
+
+# %% [markdown]
+# How to read the two rows. For $\tilde x^+ = F\tilde x + G\delta$ with $\delta$ in a box of
+# half-widths $\bar\delta$, the bound in the direction $a$ is
+#
+# $$ h_{F_s}(a) = \sum_{j<s} \big|a^\top F^j G\big|\,\bar\delta \;\le\; h_\Omega(a)
+#   \quad\text{for every bounded RPI set } \Omega, $$
+#
+# and our sets exceed it by less than their certified $\varepsilon$: they are as small as
+# invariant sets get. Two ways out remain for Fig. 2a, both outside the printed data. Either
+# the gains were others — but no gain placing the poles in the stated range is narrow enough —
+# or the bounds were smaller: the width grows linearly with the bounds on $\eta$ and $w$
+# together, so with the printed gains $\tilde S^2$ fits $\pm 0.5$ only for bounds of about
+# $0.055$ instead of $0.1$.
 
 # %% [markdown]
 # ## 4. Residuals, their sets and the FDI obstacles
@@ -214,12 +261,75 @@ claims.add("RPI sets S~^i and S^τ_z (Raković–Fiacchini)", "Sec. 2.3, Fig. 2"
 #
 # When the two never meet (16), $r^i_k\notin R^{i,H}$ is an unambiguous fault signal.
 # Equivalently (17): the reference prediction must stay out of the **obstacle**
-# $-V^{i,F,[\tau]}\oplus R^{i,H}$. Two choices of ours, both documented in
-# `ftcbook.fdi.design`: the estimation-error term of (14) uses the box around all $\tilde S^j$
-# (the switch may feed back any healthy estimator, not only the $i$-th as printed), and the
-# disturbance window of (10) has $\tau$ samples, $w_{[k-\tau,k-1]}$ (the printed
-# $w_{[k-\tau+1,k-1]}$ has one too few for $\Phi^\tau_{C^i,A,E}$; the proof of Lemma 2
-# gives $\tau$).
+# $-V^{i,F,[\tau]}\oplus R^{i,H}$.
+#
+# **Two corrections, tested on the loop.** Two choices of ours depart from the printed text
+# (both documented in `ftcbook.fdi.design`). The disturbance window of (10) has $\tau$ samples,
+# $w_{[k-\tau,k-1]}$, as the proof of Lemma 2 gives; the printed $w_{[k-\tau+1,k-1]}$ has one
+# too few for $\Phi^\tau_{C^i,A,E}$. And the estimation error in (10) and (14) is that of the
+# estimator the switch feeds back, $\tilde x^{i_t}$, which need not be sensor $i$'s: (14) bounds
+# it by the box around all $\tilde S^j$ instead of $\tilde S^i$. Both are checked on closed-loop
+# runs whose noise is kept (`residual_terms.lemma2_gap`): each healthy residual is rebuilt from
+# the terms of (10), under each reading, and compared with the residual the loop produced.
+
+# %%
+xb_c, ub_c = circle_reference(ex.A, ex.B, 25.0, 200, 300)
+n_c = 20  # runs; sensor 1 is lost at 100-160, so the switch feeds back another estimator
+gap = lemma2_readings(design, xb_c, ub_c, [(0, 100, 160)], n_trials=n_c, seed=11)
+n_w = design.phi_E[0].shape[1] // ex.E.shape[1]
+print("largest |r - (10)|:", {f"{win} window, {est} estimator": f"{g:.1e}"
+                              for (win, est), g in gap.items()})
+claims.add("Lemma 2, (10): disturbance window w_[k−τ+1,k−1]", "Lemma 2", "τ − 1 samples",
+           f"Φ^τ_{{C,A,E}} takes {n_w}; with w_[k−τ,k−1] (10) rebuilds every healthy residual of "
+           f"{n_c} runs to {gap['proof', 'switched']:.0e}; the printed window misses by up to "
+           f"{gap['printed', 'switched']:.4f}", "does not hold as printed; the proof's window",
+           evidence=gap["proof", "switched"] < 1e-10 and gap["printed", "switched"] > 1e-3
+           and n_w == ex.TAU)
+
+# %% [markdown]
+# The three numbers printed are the largest differences between the residual the loop produced
+# and the right-hand side of (10) rebuilt from the recorded $z$, $\hat x^j$, $w$ and $\eta$,
+#
+# $$ r^i_k - \Big(\Theta z_{k-\tau} + \Phi_{C^i,A,BK}\big(\tilde x^{i_t}_{t-\tau+1}
+#   - z_{t-\tau+1}\big)_{t=k-\tau}^{k-1} + \Phi_{C^i,A,E}\,w_{[k-\tau,k-1]}
+#   + \eta^i_{[k-\tau+1,k]}\Big), $$
+#
+# over every sample where sensor $i$ is healthy: with the proof's window and the switched
+# estimator the identity holds to rounding; with the printed window it misses by the dropped
+# sample's contribution $[C^iE;\,C^iAE]\,w_{k-\tau}$ — the same for every run, because the
+# disturbance sits at a vertex; with sensor $i$'s own estimator it misses by whatever separates
+# the two observers' errors.
+#
+# For Corollary 5 the question is how much the union box changes, and whether the printed set
+# would actually fail. The loop is linear once the fed-back estimator $j$ is fixed, so the
+# largest residual of sensor $i$ it can produce in any direction is an exact finite sum over its
+# impulse responses, reached by a vertex input (`switched_error.containment_margin`); a
+# non-negative margin on every facet means every such residual lies in the set.
+
+# %%
+own = paper_design(feedback_error_set="own", verify=False)  # (14) as printed: S~^i
+c5 = switched_error.corollary5_summary(design, own)
+excess, growth = c5["excess"], c5["growth"]
+m_own, m_box = c5["margin_printed"], c5["margin_corrected"]
+print(f"R^i,H grows by {np.round(growth, 3)}; margins: printed {m_own:.3f}, box {m_box:.3f}")
+claims.add("Corollary 5, (14): the fed-back error in S~^{i,[τ]}", "Corollary 5", "S~^i",
+           f"the fed-back S~^j leaves S~^i by up to {excess.max():.2f}; (10) read with x~^i "
+           f"misses by {gap['proof', 'own']:.2f}; the union box grows R^i,H by up to "
+           f"{max(growth):.2f}; the printed sets still hold every residual of one fixed "
+           f"estimator (margin ≥ {m_own:.2f})", "not justified as printed; corrected",
+           evidence=excess.max() > 0 and gap["proof", "own"] > 1e-3 and min(growth) > -1e-12
+           and m_box > 0 and m_own > 0)
+
+# %% [markdown]
+# The window matters at the size of the noise itself (the bound on $\eta$ is $0.1$): a
+# residual on the edge of the printed healthy set could be flagged although the sensor is
+# healthy. The estimator index matters far more in a run with a repair, where the observers'
+# errors differ by much more than their sets. Yet for this example the printed (14) happens to
+# hold every residual of a fixed estimator, because its separate bounds on $z_{k-\tau}$ and
+# $z_{[k-2\tau+1,k-\tau]}$ are loose; the union box makes the proof valid, at the price of
+# the growth shown. Switching between estimators at chosen instants could reach further than
+# any fixed one; we do not search those sequences, so the row's verdict rests on the proof, not
+# on a counter-example.
 #
 # Here $p\tau = 2$, so each residual set is a polygon, and since $\Theta^\tau_{C^i,A}$ is
 # invertible each obstacle can also be drawn in the state plane, as the paper's Fig. 3 does.
@@ -235,10 +345,11 @@ sep = np.nanmin(margins[ex.TAU:], axis=0)
 print("closest approach of the circle reference (r = 25, 200 samples a turn) to each obstacle:",
       np.round(sep, 3))
 xs, us = setpoint_reference(ex.A, ex.B, [0.0, 0.0], 50)
+origin = float(np.nanmin(separation_margins(design, xs, us)))
 claims.add("the circle reference keeps the separation (16)", "Sec. 4 / Fig. 3", "radius 25",
            f"with 200 samples a turn: margins {np.round(sep, 2).tolist()} > 0; a set-point at "
-           "the origin violates (17)", "holds for this sampling",
-           evidence=np.all(sep > 0) and not separation_holds(design, xs, us))
+           f"the origin has margin {origin:.2f}, violating (17)", "holds for this sampling",
+           evidence=np.all(sep > 0) and origin < 0)
 
 # %% [markdown]
 # The three panels show the condition directly: the faulty set $R^{i,F}_k$ travels with the
@@ -249,6 +360,22 @@ claims.add("the circle reference keeps the separation (16)", "Sec. 4 / Fig. 3", 
 # How fast the reference moves matters: the residual prediction mixes $\bar x$ and $\bar u$, so
 # the same circle run more slowly (400 samples a turn) enters the obstacles. Keeping the
 # reference out of them is the governor's job (next chapter).
+#
+# Against Fig. 3 only the scale can be compared, since the scan keeps the axes and not the
+# obstacles' outlines. The axes ($\pm 35$) are set by the circle of radius 25 and the reference
+# as the governor moves it; our obstacles, mapped to the state plane by
+# $(\Theta^\tau_{C^i,A})^{-1}$, are small on them. Small obstacles contradict nothing: they
+# are built from the sets of Sec. 3, and looser sets would give larger ones. The row records
+# the size, so that a reader with a legible copy of the figure can compare:
+
+# %%
+ax3 = figure_scale.PRINTED_AXES["3"]
+obst = np.max([obstacle_in_state_plane(design, i).interval_hull()[1] for i in range(3)], axis=0)
+claims.add("Fig. 3: obstacles drawn at the scale of the circle", "Fig. 3",
+           f"axes x₁ in {list(ax3[0])}", f"the obstacles reach |x₁| ≤ {obst[0]:.1f}, "
+           f"|x₂| ≤ {obst[1]:.1f}: {100 * obst.max() / ax3[0][1]:.0f} % of the axes",
+           "small against the axes (their printed outline is not legible)",
+           evidence=obst.max() < 0.25 * ax3[0][1])
 #
 # ## 5. The closed loop with sensor faults
 #
@@ -274,8 +401,9 @@ runs = {"paper's switch (dwell 0)": paper, f"dwell {dwell}": fixed}
 show_table(study.switch_rows(runs), index="switch", fmt=".2f")
 claims.add("exact FDI: no false alarm, detection within τ", "Sec. 3, (16)", "guaranteed",
            f"200 runs: worst detection delay {max(fixed.delays)} samples, "
-           f"{fixed.flags_before_fault} false flags, z always in S^τ,* — only with a dwell of "
-           f"{dwell} samples after a fault", "holds with a dwell",
+           f"{fixed.flags_before_fault} false flags, z in S^τ,* at "
+           f"{100 * fixed.inside_star:.0f} % of samples — only with a dwell of {dwell} samples "
+           "after a fault", "holds with a dwell",
            evidence=fixed.inside_star == 1.0 and fixed.flags_before_fault == 0
            and max(fixed.delays) <= ex.TAU - 1)
 claims.add("switch re-admits an estimator once its residual is healthy", "Fig. 1 / Sec. 2",
@@ -314,9 +442,11 @@ show_table(rows, fmt={"ε": ".0e", "ours (ms)": ".2f", "baseline (ms)": ".1f",
                       "baseline / ours": ".0f"})
 ratios = [r["baseline / ours"] for r in rows]
 print(f"best of {bench['repeats']} runs on {bench['machine']['cpu_count']} cores")
-claims.add("zonotope mRPI at least 10x faster than vertex enumeration", "our target", "—",
-           f"{min(ratios):.0f}x to {max(ratios):.0f}x (measured), the same sets",
-           "met" if min(ratios) >= 10 else "not met", evidence=study.bench_sets_agree(bench))
+met = min(ratios) >= 10
+claims.target("zonotope mRPI at least 10x faster than vertex enumeration", "the book (Sec. 6)",
+              f"{min(ratios):.0f}x to {max(ratios):.0f}x (measured), the same sets",
+              "met" if met else "not met",
+              evidence=study.bench_sets_agree(bench) and met == (min(ratios) >= 10))
 
 # %% [markdown]
 # ## 7. A fault campaign: does the guarantee hold on every draw?
@@ -337,13 +467,14 @@ sep_c, vio_c, nod_c = (camp[k]["counts"] for k in ("separated", "violated", "no_
 print(f"{camp['trials_total']} trials in all (seed {camp['seed']})")
 assert nod_c["false_alarms"] > 0
 claims.add("no false alarm and no missed detection where (16) holds", "Sec. 3", "guaranteed",
-           f"{sep_c['trials']} trials: 0 false alarms in {sep_c['healthy_tests']} tests, 0 missed "
-           f"in {sep_c['faulty_tests']} faulty windows, delay ≤ {sep_c['max_delay']}", "holds",
+           f"{sep_c['trials']} trials: {sep_c['false_alarms']} false alarms in "
+           f"{sep_c['healthy_tests']} tests, {sep_c['missed_detections']} missed in "
+           f"{sep_c['faulty_tests']} faulty windows, delay ≤ {sep_c['max_delay']}", "holds",
            evidence=sep_c["false_alarms"] == 0 and sep_c["missed_detections"] == 0
            and sep_c["max_delay"] <= ex.TAU - 1 and sep_c["tracking_outside_Sstar"] == 0)
 claims.add("violating (16) breaks the guarantee", "Sec. 3", "implied",
-           f"{vio_c['missed_detections']} missed detections, all at samples where (17) fails; "
-           f"delays up to {vio_c['max_delay']}", "holds",
+           f"{vio_c['missed_detections']} missed detections, {vio_c['missed_where_separated']} of "
+           f"them where (17) holds; delays up to {vio_c['max_delay']}", "holds",
            evidence=vio_c["missed_detections"] > 0 and vio_c["missed_where_separated"] == 0)
 
 # %% [markdown]
@@ -354,17 +485,22 @@ claims.add("violating (16) breaks the guarantee", "Sec. 3", "implied",
 # healthy-looking residual of a repaired sensor lets a still-wrong estimate into the feedback.
 #
 # ## Claims checked
+#
+# The first table holds the paper's claims — its equations, its figures and what its example
+# implies — each with the value we computed and a verdict; the second the one target the book
+# set itself here, the speed of its invariant sets. The chapter asserts how many rows of each it
+# produces, so that a row lost to a branch not taken fails it.
 
 # %%
+claims.expect(15, 1)
 claims.show()
-assert len(claims) >= 10
 
 # %% [markdown]
-# The paper's figures are drawn at scales our sets do not reach: $\tilde S^2$ is $\pm 0.92$ wide
-# in $\tilde x_1$ (beyond Fig. 2a's axes, and any gain placing the poles of sensor 2 in
-# $[0.9, 0.95]$ gives at least $0.77$), while the projections of $S^\tau_z$ and the state-plane
-# obstacles are much smaller than Figs. 2b and 3 suggest. We cannot reconcile the figures with
-# the printed data; the looser homothety-based sets the paper used are a plausible cause.
+# The figures' scales, in the rows above, pull two ways. Fig. 2a is too *small* for the printed
+# data: no invariant set of sensor 2's estimation error fits its axes, whatever gain places the
+# poles in the stated range, so the figure was drawn from other data (other gains or bounds)
+# than those printed. Figs. 2b and 3 are large for our sets, which a looser outer approximation
+# — the paper's homothety-based sets — would explain.
 #
 # ## What this chapter adds to the source
 #
@@ -372,7 +508,9 @@ assert len(claims) >= 10
 #   check, an order of magnitude or more faster than vertex enumeration (table in Sec. 6).
 # - The printed gains matched to sensors and the poles that produce them recovered; the
 #   static-output-feedback LMI for $K$ shown infeasible, and a faster $K$ found directly.
-# - Two corrections to Corollary 5 (the switched estimation-error term, the disturbance window).
+# - Corrections to Lemma 2 (the disturbance window) and Corollary 5 (the fed-back estimator's
+#   error in the box around all $\tilde S^j$), each tested on closed-loop runs and by exact
+#   worst cases; lower bounds on every invariant set that decide the figures' scales.
 # - A recovery rule for the switch — a dwell computed from a zonotope bound of the repaired
 #   observer's error — without which the guarantee fails after a repair.
 # - A 33 000-trial campaign that tests the guarantee where it applies and shows what breaks

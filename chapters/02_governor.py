@@ -32,6 +32,7 @@ from ftcbook.book.tables import show_table
 from ftcbook.fdi import example as ex
 from ftcbook.fdi.design import paper_design
 from ftcbook.governor import figures, study
+from ftcbook.governor.intersample_window import intersample_window_error
 from ftcbook.governor.slow_model import slow_model
 
 claims = ClaimsTable("paper")  # the "claims checked" table, filled as claims are proved
@@ -59,12 +60,16 @@ loop = read_json("data/governor/fdi_loop.json", "pipelines")
 
 # %%
 chk = study.slow_model_check(design, model)
+rng = np.random.default_rng(4)
+inter = intersample_window_error(design, model, rng.uniform(-20, 20, 2),
+                                 rng.uniform(-10, 10, (8, 2))).max()
 print(f"slow model vs {model.N} fast steps: {chk['slow_gap']:.1e}; (21) at the slow samples: "
-      f"{chk['window_error']:.1e}")
+      f"{chk['window_error']:.1e}, between them: {inter:.2f}")
 claims.add("(21) needs N > τ", "Sec. 3.1", "N > τ assumed, example N = τ = 2",
-           f"exact at slow samples for τ ≤ N (error {chk['window_error']:.0e}); only there when "
-           "N = τ", "holds in a weaker form",
-           evidence=chk["slow_gap"] < 1e-9 and chk["window_error"] < 1e-10)
+           f"exact at slow samples for τ ≤ N (error {chk['window_error']:.0e}); at the "
+           f"inter-samples of N = τ off by up to {inter:.1f} on a random plan (|ŭ| ≤ 10)",
+           "holds in a weaker form",
+           evidence=chk["slow_gap"] < 1e-9 and chk["window_error"] < 1e-10 < 1e-3 < inter)
 
 # %% [markdown]
 # ## 2. The ideal reference is not diagnosable
@@ -155,11 +160,13 @@ print(f"first {mc['steps']} steps: median time / dual's — Scholtes {speed['mpc
       f"{cost['mpcc_scholtes']:.2f}, SNOPT {cost['mpcc_snopt']:.2f}")
 print(f"Scholtes steps finished by the active-set polish: {mc['polished']} of {mc['steps']}; "
       f"fallbacks {mc['failures']} {mc['statuses']}")
-claims.add("dual reformulation at least 5x faster than the MPCC route", "our target", "—",
-           f"Scholtes/IPOPT {speed['mpcc_scholtes']:.0f}x slower than the dual; SNOPT-LCC "
-           f"{speed['mpcc_snopt']:.2f}x (as fast, but stops at worse local points)",
-           "met against Scholtes, not against SNOPT",
-           evidence=speed["mpcc_scholtes"] > 5 > speed["mpcc_snopt"])
+fast = {name: speed[m] >= 5 for m, name in (("mpcc_scholtes", "Scholtes"), ("mpcc_snopt", "SNOPT"))}
+claims.target("dual reformulation at least 5x faster than the MPCC route", "the book (Sec. 3)",
+              f"Scholtes/IPOPT {speed['mpcc_scholtes']:.0f}x slower than the dual; SNOPT-LCC "
+              f"{speed['mpcc_snopt']:.2f}x (cost {cost['mpcc_snopt']:.1f} against the dual's "
+              f"{mc['cost_dual']:.1f})",
+              "; ".join(f"{'met' if ok else 'not met'} against {m}" for m, ok in fast.items()),
+              evidence=sorted(fast.values()) == sorted(v >= 5 for v in speed.values()))
 
 # %% [markdown]
 # ### The MPCC layer away from the governor
@@ -180,14 +187,17 @@ claims.add("dual reformulation at least 5x faster than the MPCC route", "our tar
 tb = read_json("data/mpcc/testbed.json", "pipelines")
 show_table(study.mpcc_testbed_rows(tb, read_json("data/mpcc/timing.json", "pipelines")))
 rate = tb["default_rate_from_collection_start"]
-claims.add("no MPCC answer reported as success below its stationarity", "our target (issue 16)",
-           "0", f"{sum(v['non-stationary success'] for v in tb['summary'].values())} of "
-           f"{sum(v['solves'] for v in tb['summary'].values())} solves", "met",
-           evidence=all(v["non-stationary success"] == 0 for v in tb["summary"].values()))
-claims.add("default route reaches the published optimum from the collection's start",
-           "our target (issue 16)", "≥ 90 %", f"{rate['solved']} of {rate['problems']} "
-           f"({100 * rate['rate']:.1f} %); not: {', '.join(rate['not_solved'])}",
-           "met" if rate["rate"] >= 0.9 else "not met", evidence=rate["problems"] >= 33)
+bad = sum(v["non-stationary success"] for v in tb["summary"].values())
+claims.target("no MPCC answer reported as success below its stationarity (0)", "issue 16",
+              f"{bad} of {sum(v['solves'] for v in tb['summary'].values())} solves",
+              "met" if bad == 0 else "not met", evidence=(bad == 0) == all(
+                  v["non-stationary success"] == 0 for v in tb["summary"].values()))
+solved = rate["rate"] >= 0.9
+claims.target("default route reaches the published optimum from the collection's start "
+              "(≥ 90 %)", "issue 16", f"{rate['solved']} of {rate['problems']} "
+              f"({100 * rate['rate']:.1f} %); not: {', '.join(rate['not_solved'])}",
+              "met" if solved else "not met", evidence=rate["problems"] >= 33
+              and rate["solved"] == rate["problems"] - len(rate["not_solved"]))
 
 # %% [markdown]
 # Where a route beats the published value the collection is wrong, not the route: on ex9.2.5
@@ -200,10 +210,23 @@ claims.add("default route reaches the published optimum from the collection's st
 # cost in time. What the certificate says about the plans themselves:
 
 # %%
-claims.add("segment exclusion avoids corner cutting", "Sec. 3.2, Fig. 3", "yes",
-           f"point-wise: {pw['corner_cuts']} corner cuts in {pw['steps']} steps; dual segment "
-           f"exclusion: {du['corner_cuts']} (all from curvature)", "holds up to curvature",
-           evidence=pw["corner_cuts"] > du["corner_cuts"])
+claims.add("segment exclusion avoids corner cutting (the book's dual route)", "Sec. 3.2, Fig. 3",
+           "yes", f"point-wise: {pw['corner_cuts']} corner cuts in {pw['steps']} steps; dual "
+           f"segment exclusion: {du['corner_cuts']}, {du['segments_crossing']} of them by a "
+           "crossing segment", "holds up to curvature",
+           evidence=pw["corner_cuts"] > du["corner_cuts"] and du["segments_crossing"] == 0)
+mp = {name: runs["runs"][key]["summary"] for key, name in (("mpcc_scholtes", "Scholtes/IPOPT"),
+                                                           ("mpcc_snopt", "SNOPT"))}
+left = {k: v["steps"] - v["certified_steps"] for k, v in mp.items()}
+claims.add("(27) keeps the segments out: no corner cutting (the paper's MPCC route)",
+           "Sec. 4, Fig. 3", "no segment cuts the obstacles", "; ".join(
+               f"{k}: {v['certified_steps']} of {v['steps']} steps certified, "
+               f"{v['segments_crossing']} segments crossing, {v['fast_samples_inside']} steps "
+               f"with a fast inter-sample inside" for k, v in mp.items()),
+           "holds for the segments; " + ("every step certified" if not any(left.values())
+                                         else "steps left uncertified by curvature"),
+           evidence=all(v["segments_crossing"] == 0 and left[k] == v["corner_cuts"]
+                        <= v["fast_samples_inside"] for k, v in mp.items()))
 claims.add("inter-samples lie close to the segments for N = 2", "Sec. 4, Fig. 4", "close enough",
            f"deviation up to {du['max_deviation']:.2f}; {du['corner_cuts']} steps fail the exact "
            "check because of it", "does not hold exactly", evidence=du["corner_cuts"] > 0)
@@ -220,6 +243,14 @@ claims.add("enlarging by the deviation certifies (Remark 6)", "Remark 6", "sugge
 # the new plans switch inputs harder and deviate more. Enlarging by the largest measured
 # deviation certifies every step, but with a horizon of three slow steps the governor then stalls
 # behind the enlarged obstacles and its cost explodes.
+#
+# The paper's own statement about Fig. 3 is made for its route, the KKT conditions (27), and
+# the second row above tests it there: both MPCC solvers keep every *segment* out of the
+# obstacles, as claimed, and both leave the same kind of step uncertified as the dual — a fast
+# inter-sample inside an obstacle while the segment around it is clear. The claim is true of
+# what (27) constrains and silent on what it does not; the uncertified steps are Remark 6's
+# curvature, which the paper sets aside for small $N$. So the complementarity route buys
+# nothing over the dual here, and costs more time or a worse local point (Sec. 3's table).
 #
 # Would a bound on the input rate make the enlargement both safe and cheap? The a priori bound
 # (the largest deviation over the admissible box, attained at a vertex) answers no: the
@@ -267,7 +298,8 @@ claims.add("a rate bound makes the enlargement useful", "Remark 6 (our question)
            f"{rl['certified_steps']}/{rl['steps']} certified",
            "does not hold" if rl["total_cost"] > du["total_cost"] else "holds",
            evidence=np.allclose(cb["rate_bound"], cb["rate_bound_no_state"])
-           and cb["rate_bound"].min() > 2 * du["max_deviation"])
+           and cb["rate_bound"].min() > 2 * du["max_deviation"]
+           and (rl["total_cost"] > du["total_cost"] or rl["certified_steps"] == rl["steps"]))
 amb = study.ambiguous_instants(design, runs)
 print(f"fast instants where (17) fails, i.e. a lost sensor could go unnoticed: point-wise "
       f"{amb['pointwise']}, dual {amb['dual']} (ideal circle: {ideal['violating_instants']})")
@@ -297,14 +329,16 @@ qp_s = runs["runs"]["dual_exact_qp"]["summary"]
 print(f"exact inter-samples: certified {ex_s['certified_steps']}/{ex_s['steps']}, cost "
       f"{ex_s['total_cost']:.2f} (dual {du['total_cost']:.2f}, enlarged {r6['total_cost']:.4g}); "
       f"started at the facet-fixed QP instead: {qp_s['total_cost']:.2f}")
-claims.add("exact fast-sample exclusion certifies every step", "our target (issue 16)",
-           "200 of 200", f"{ex_s['certified_steps']} of {ex_s['steps']}, "
-           f"{ex_s['failures']} fallbacks", "met",
-           evidence=ex_s["certified_steps"] == ex_s["steps"] == 200 and ex_s["corner_cuts"] == 0)
+all_cert = ex_s["certified_steps"] == ex_s["steps"] == 200
+claims.target("exact fast-sample exclusion certifies every step (200 of 200)", "issue 16",
+              f"{ex_s['certified_steps']} of {ex_s['steps']}, {ex_s['failures']} fallbacks",
+              "met" if all_cert else "not met",
+              evidence=all_cert == (ex_s["corner_cuts"] == 0 and ex_s["steps"] == 200))
 excess = ex_s["total_cost"] / du["total_cost"] - 1
-claims.add("…at a total cost within 5 % of the segment dual", "our target (issue 16)", "≤ 5 %",
-           f"{100 * excess:+.1f} % ({ex_s['total_cost']:.1f} vs {du['total_cost']:.1f})",
-           "met" if excess <= 0.05 else "not met")
+claims.target("…at a total cost within 5 % of the segment dual", "issue 16",
+              f"{100 * excess:+.1f} % ({ex_s['total_cost']:.1f} vs {du['total_cost']:.1f})",
+              "met" if excess <= 0.05 else "not met",
+              evidence=np.isclose(1 + excess, ex_s["total_cost"] / du["total_cost"]))
 
 # %% [markdown]
 # Every step is certified against the exact obstacles, where the enlargement needed a cost three
@@ -318,11 +352,10 @@ claims.add("…at a total cost within 5 % of the segment dual", "our target (iss
 show_table(study.exact_spot_rows(base, base_t))
 ratios = [sp["run_over_scip"] for sp in base["exact_spot"]]
 assert all(r > 1 - 1e-3 for r in ratios)          # SCIP is the global optimum, up to its gap
-claims.add("exact governor within 1 % of SCIP's optimum on the hard steps", "our target (issue 16)",
-           "≤ 1 %", f"worst {100 * (max(ratios) - 1):.3f} % above SCIP on {len(ratios)} steps, "
-           "no seed",
-           "met" if max(ratios) <= 1.01 else "not met: the NLP stops at another side's local "
-           "optimum", evidence=min(ratios) > 1 - 1e-3)
+claims.target("exact governor within 1 % of SCIP's optimum on the hard steps", "issue 16",
+              f"worst {100 * (max(ratios) - 1):.3f} % above SCIP on {len(ratios)} steps, no seed",
+              "met" if max(ratios) <= 1.01 else "not met: the NLP stops at another side's local "
+              "optimum", evidence=min(ratios) > 1 - 1e-3)
 
 # %% [markdown]
 # Is it real time? The slow period is $N\Delta = 0.2$ s (the example's $A$ implies
@@ -337,11 +370,11 @@ show_table(study.realtime_rows(bench), fmt={"median ms": ".1f", "p99 ms": ".1f",
                                              "worst ms": ".0f", "total cost": ".2f"})
 show_table(study.slowest_rows(bench), fmt=".1f")
 rt = bench["runs"]["budget"]
-claims.add("every step within the slow period (0.2 s)", "our target (issue 16)", "200 of 200",
-           f"{rt['within_period']} of {rt['steps']} with the budget, on this machine (worst "
-           f"{1e3 * rt['max_s']:.0f} ms), {rt['certified_steps']} certified",
-           "met" if rt["within_period"] == rt["steps"] else "not met",
-           evidence=rt["certified_steps"] == rt["steps"])
+claims.target("every step within the slow period (0.2 s)", "issue 16",
+              f"{rt['within_period']} of {rt['steps']} with the budget, on this machine (worst "
+              f"{1e3 * rt['max_s']:.0f} ms), {rt['certified_steps']} certified",
+              "met" if rt["within_period"] == rt["steps"] else "not met",
+              evidence=rt["certified_steps"] == rt["steps"])
 
 # %% [markdown]
 # And the test itself. The scan of (25) lists $1\le\lambda$ among the LP's constraints; read
@@ -354,8 +387,9 @@ print(f"{b25['crossing']} crossing segments of {b25['segments']}: rejected by λ
       f"(25b): {b25['book_rejects']} (largest λ* {b25['book_max_lambda']:.3f}); by (26) with "
       f"(25b): {b25['printed_rejects']} (smallest λ* {b25['printed_min_lambda']:.3f})")
 claims.add("(25b) 1 ≤ λ among the LP's constraints", "eq. (25)–(26)", "as printed",
-           f"makes (26) vacuous: 0 of {b25['crossing']} crossing segments rejected; without it "
-           f"all {b25['book_rejects']} are", "does not hold; the book drops (25b) and tests λ* > 1",
+           f"makes (26) vacuous: {b25['printed_rejects']} of {b25['crossing']} crossing segments "
+           f"rejected; without it {b25['book_rejects']} are",
+           "does not hold; the book drops (25b) and tests λ* > 1",
            evidence=b25["printed_rejects"] == 0 < b25["crossing"] == b25["book_rejects"])
 
 # %% [markdown]
@@ -374,8 +408,11 @@ claims.add("(25b) 1 ≤ λ among the LP's constraints", "eq. (25)–(26)", "as p
 show_table(study.fdi_loop_rows(loop))
 summ = loop["summary"]
 miss = {k: summ[k]["missed_detections"] for k in ("dual", "pointwise", "ideal")}
+tot = {k: sum(c[k] for c in summ.values()) for k in ("false_alarms", "missed_where_separated")}
 claims.add("the governed reference makes FDI exact", "Sec. 3", "at every fast sample",
-           f"exact wherever (17) holds (0 false alarms, 0 misses, delay ≤ τ−1); misses only at the "
+           f"wherever (17) holds: {tot['false_alarms']} false alarms, "
+           f"{tot['missed_where_separated']} misses, delay ≤ "
+           f"{max(c['max_delay_separated'] for c in summ.values())}; misses only at the "
            f"{summ['dual']['violating_instants']} curvature instants of the dual plan "
            f"({miss['dual']}) vs point-wise {miss['pointwise']}, ideal {miss['ideal']}",
            "holds up to curvature",
@@ -410,14 +447,15 @@ gaps = study.spot_gaps(base)
 assert all(g > -1e-3 for g in gaps["nlp"] + gaps["seeded"])   # SCIP is best, up to its gap
 assert all(gs <= gm + 1e-9 for gs, gm in zip(gaps["seeded"], gaps["milp"], strict=True))
 worst = {k: max(v) for k, v in gaps.items()}
-claims.add("dual reformulation within 1 % of the global optimum", "our target", "—",
-           f"dual alone: worst {100 * worst['nlp']:.1f} % above SCIP on {len(gaps['nlp'])} hard "
-           f"steps; seeded by the MILP: worst {100 * worst['seeded']:.2f} %",
-           ("met" if worst["nlp"] <= 0.01 else "not met by the dual alone")
-           + ("; met when MILP-seeded" if worst["seeded"] <= 0.01 else "; not met when seeded"))
-claims.add("big-M shared-face MILP is conservative", "our baseline", "—",
-           f"up to {100 * worst['milp']:.1f} % above SCIP", "holds",
-           evidence=all(g > -1e-3 for g in gaps["milp"]))
+claims.target("dual reformulation within 1 % of the global optimum", "the book (Sec. 7)",
+              f"dual alone: worst {100 * worst['nlp']:.1f} % above SCIP on {len(gaps['nlp'])} "
+              f"hard steps; seeded by the MILP: worst {100 * worst['seeded']:.2f} %",
+              ("met" if worst["nlp"] <= 0.01 else "not met by the dual alone")
+              + ("; met when MILP-seeded" if worst["seeded"] <= 0.01 else "; not met when seeded"),
+              evidence=len(gaps["nlp"]) == len(gaps["seeded"]) > 0)
+claims.target("big-M shared-face MILP is conservative (never below SCIP)", "the book's baseline",
+              f"up to {100 * worst['milp']:.1f} % above SCIP", "holds",
+              evidence=all(g > -1e-3 for g in gaps["milp"]))
 
 # %% [markdown]
 # The local dual NLP can land on the global optimum or well above it, depending on the step and
@@ -427,10 +465,15 @@ claims.add("big-M shared-face MILP is conservative", "our baseline", "—",
 # MILP. Over the whole turn (table of section 3) it costs the sum of the two solve times.
 #
 # ## Claims checked
+#
+# Two tables: first what the paper claims, each row with its verdict; then the targets the book
+# set itself (speeds, optimality gaps, real time, the MPCC test bed's coverage), which say how
+# good the book's methods are and nothing about the paper. The chapter asserts how many rows of
+# each it produces, so that a row lost to a branch not taken fails it.
 
 # %%
+claims.expect(10, 9)
 claims.show()
-assert len(claims) >= 7
 
 # %% [markdown]
 # ## What this chapter adds, and what is still open
@@ -444,7 +487,9 @@ assert len(claims) >= 7
 #   paper's enlargement cures it only at a large cost without an input-rate bound.
 #
 # - The paper's MPCC route over the whole turn by two methods, and the active-set polish that
-#   turns a Scholtes point short of its tolerance into an exactly complementary one.
+#   turns a Scholtes point short of its tolerance into an exactly complementary one; judged by
+#   the same certificate, it keeps every segment out, as Fig. 3 claims, and leaves curvature
+#   steps uncertified, as the dual does.
 # - A MILP-seeded dual that reaches the global optimum on the hard steps at MILP-plus-NLP speed.
 #
 # - The fast inter-samples kept out exactly (they are linear in the plan): every step of the

@@ -13,7 +13,8 @@
 # %% [markdown]
 # # A disturbance-decoupled FDI observer for a networked control system with output delay
 #
-# > Delay-compensated observer, eigenstructure decoupling, an unstable published design, repaired.
+# > Delay-compensated observer, eigenstructure decoupling, the example as printed, and a
+# > corrected alternative.
 #
 # **Source.** Zheng Ying, Fang Hua-jing, Wang Hua, Li Li, *FDI observer for networked control
 # systems with output transfer delay* (a Chinese control journal, early 2000s; OCR text). Equation
@@ -25,15 +26,21 @@
 # estimate, what the late measurement should be, compares the two, and turns the mismatch into a
 # residual that ignores an unknown disturbance but reacts to actuator and sensor faults. The
 # decoupling comes from choosing the observer gain so that a chosen row vector becomes an
-# eigenvector of the error dynamics for the eigenvalue zero. We rebuild every step, find that the
-# published gain leaves an unstable observer mode, and give a design that keeps the decoupling
-# with a stable observer.
+# eigenvector of the error dynamics for the eigenvalue zero.
+#
+# The chapter has two parts. The first (Sections 1–4) runs the paper's example on the structure
+# the scan prints — its fault matrices, its $Q$, $F$, $L$, $G_{rf}$, $\Lambda$, $P$ and $r(z)$ —
+# under both readings of its sampling formula, and compares every printed term with ours. The
+# second (Sections 5–10) is a corrected alternative: an exactly sampled plant on which the
+# paper's design steps work, a repaired observer gain (the published one leaves an unstable
+# mode), the transfer functions, the paper's figures, isolation and a detection study.
 #
 # The code of the chapter lives in `ftcbook.ncs`: the observer and its transfer functions
-# (`observer`), the decoupling design (`eigenstructure`), the isolation filters
-# (`model_matching`, `isolation`), the paper's example (`example`), the studies the chapter runs
-# (`study`, `lemma2_gaps`, `detection`) and its figures (`figures`). One random generator, seeded
-# once, feeds every random disturbance below in the order the sections draw them.
+# (`observer`), the decoupling design (`eigenstructure`), the example as printed (`printed`), the
+# corrected alternative (`example`), the isolation filters (`model_matching`, `isolation`), the
+# studies the chapter runs (`study`, `lemma2_gaps`, `detection`) and its figures (`figures`). One
+# random generator, seeded once, feeds every random disturbance below in the order the sections
+# draw them.
 
 # %%
 import numpy as np
@@ -47,12 +54,15 @@ from ftcbook.ncs import eigenstructure as es
 from ftcbook.ncs import example as ex
 from ftcbook.ncs import model_matching as mm
 from ftcbook.ncs import observer as no
+from ftcbook.ncs import printed as pr
 
 claims = ClaimsTable("paper")
 claim = claims.add
 rng = np.random.default_rng(5)
 
 # %% [markdown]
+# # Part I — the example as printed
+#
 # ## 1. The sampled plant and the delayed output
 #
 # The plant (1) is $\dot x = Ax + Bu + B_d d + B_f f$, $y = Cx + Df$. A zero-order hold with period
@@ -67,53 +77,70 @@ A_round = ex.continuous_matrix(ex.PHI_PRINTED)
 phi_gap = np.max(np.abs(expm(A_round) - ex.PHI_PRINTED))
 print("log(Phi_printed) =", A_round.tolist(), "  eig(Phi) =", np.linalg.eigvals(expm(A_round)))
 claim("Φ = e^{AT}", "Sec. 5", "[[4.1945, 3.1945], [3.1945, 4.1945]]",
-      f"e^A for A = [[1, 1], [1, 1]], agrees to {phi_gap:.0e}", "holds",
+      f"e^A for A = {pr.as_text(A_round)}, agrees to {phi_gap:.0e}", "holds",
       evidence=np.allclose(A_round, np.ones((2, 2))) and phi_gap < 5e-5)
 
 # %% [markdown]
 # So $A = \left[\begin{smallmatrix}1 & 1\\ 1 & 1\end{smallmatrix}\right]$, with eigenvalues 0 and
-# 2: the plant is open-loop unstable. The input, disturbance and fault matrices of the example are
-# only partly legible; the sampled ones contain the numbers $1.7183 = e - 1$ and
-# $3.4366 = 2(e-1)$. These cannot come out of a zero-order hold of this $A$: the integral
-# $\int_0^1 e^{As}ds = I + \tfrac{e^2-3}{4}A$ has the entries $2.0973$ and $1.0973$, and its
-# eigenvalues are $1$ and $(e^2-1)/2 = 3.1945$. They do come out exactly if the exponential in
-# (3) is taken entry by entry (every entry of $e^{\circ A(T-s)}$ is $e^{1-s}$, integrating to
-# $e - 1$) — the element-wise `exp` of a matrix, a classic slip in MATLAB code. We compute both
-# integrals, and the entry $2(e-1)$ that the slip gives an input entering both states,
-# $B = [1, 1]^T$:
+# 2: the plant is open-loop unstable, and $[1, 1]^T$ is its unstable direction.
+#
+# What else the scan shows of the example: the continuous fault matrix
+# $B_f = \left[\begin{smallmatrix}1 & 0\\ 1 & 0\end{smallmatrix}\right]$ — fault 1 enters both
+# states equally, fault 2 does not enter the state at all — and its sampled version
+# $\Gamma_f = \left[\begin{smallmatrix}3.4366 & 0\\ 3.4366 & 0\end{smallmatrix}\right]$; $B$ and
+# $B_d$ print as the same glyph, a unit vector (which one is not legible), and the sampled input
+# matrix shows the entry 1.7183. $C$ and $D$ are not legible ($C = I$ follows from the printed
+# $F$ and $L$, Section 3). The numbers are $1.7183 = e - 1$ and $3.4366 = 2(e-1)$. The exact
+# hold cannot give them: $\int_0^1 e^{As}ds = I + \tfrac{e^2-3}{4}A$. They come out exactly if
+# the exponential in (3) is taken entry by entry (every entry of $e^{\circ A(T-s)}$ is $e^{1-s}$,
+# integrating to $e-1$) — the element-wise `exp` of a matrix, a classic slip in MATLAB code.
+# We carry both readings, *entry-wise* and *ZOH*, through the paper's design
+# (`printed.printed_plant`; $\Phi$ is the printed, true exponential in both):
 
 # %%
 hold = ex.hold_integrals(A_round, T=1.0)
-print("ZOH  int e^{As} ds          =", np.round(hold["zoh"], 4).tolist())
-print("entry-wise int exp(A(T-s)) =", np.round(hold["entrywise"], 4).tolist())
-claim("sampled input/disturbance/fault matrices (entries 1.7183, 3.4366)", "Sec. 5, eq. (3)",
-      "1.7183, 3.4366", "not a ZOH of A (that gives 2.0973, 1.0973, 3.1945); reproduced exactly by "
-      "an entry-wise exponential", "fails (sampling slip)",
-      evidence=not np.any(np.isclose(hold["zoh"], np.e - 1, atol=1e-3))
-      and np.allclose(hold["entrywise"], np.e - 1, atol=1e-6)
-      and np.isclose((hold["entrywise"] @ [1.0, 1.0])[0], 3.4366, atol=1e-4))
+rows, sampled = pr.sampling_table()
+show_table(rows, index="sampling (3)")
 
 # %% [markdown]
-# We therefore sample correctly, with `scipy.signal.cont2discrete`, and choose the legible parts
-# of (1) so that the paper's design steps still apply (`example.example_plant`):
-#
-# * $B = [1, 0]^T$ (the control only matters for the closed loop, not for the residual);
-# * $B_d = [1, 1]^T$: with the exact hold this is the one direction (up to scale) for which the
-#   paper's $Q = [1, -1]$ satisfies $QC\Gamma_d = 0$ — the property Step 1 relies on;
-# * $f = (f_s, f_a)$, one sensor fault and one actuator fault: $B_f = [0\;\; B]$ and
-#   $D = \left[\begin{smallmatrix}0 & 0\\ 1 & 0\end{smallmatrix}\right]$ (the sensor fault
-#   corrupts output 2), $C = I$.
+# The entry-wise row reproduces every legible printed number; the ZOH row reproduces none of
+# them, although its $\Gamma_f$ has the printed zero pattern. The two claims:
+
+# %%
+Gf = {rd: p[1].Gamma_f for rd, p in sampled.items()}
+gap_f = {rd: float(np.max(np.abs(G - pr.GAMMA_F_PRINTED))) for rd, G in Gf.items()}
+same_pattern = all(np.allclose(G[:, 1], 0) and np.isclose(G[0, 0], G[1, 0]) for G in Gf.values())
+claim("Γ_f = [[3.4366, 0], [3.4366, 0]] from B_f = [[1, 0], [1, 0]]", "Sec. 5, eq. (3)",
+      "[[3.4366, 0], [3.4366, 0]]", f"entry-wise {pr.as_text(Gf['entry-wise'])} (agrees to "
+      f"{gap_f['entry-wise']:.0e}); ZOH {pr.as_text(Gf['ZOH'])}: the same pattern, off by "
+      f"{gap_f['ZOH']:.4f}", "holds only with an entry-wise exponential",
+      evidence=gap_f["entry-wise"] < 5e-5 and gap_f["ZOH"] > 0.1 and same_pattern)
+zoh_entries = sorted({round(float(v), 4) for v in hold["zoh"].ravel()})
+ew = np.concatenate([np.ravel(m) for p in sampled["entry-wise"].values()
+                     for m in (p.Gamma, p.Gamma_d)])
+claim("entry 1.7183 of the sampled Γ, Γ_d (unit B, B_d)", "Sec. 5, eq. (3)", "1.7183",
+      f"entry-wise: {min(ew):.4f} in every entry, for either unit vector; ZOH: "
+      f"{', '.join(f'{v:.4f}' for v in zoh_entries)}", "holds only with an entry-wise exponential",
+      evidence=np.allclose(ew, np.e - 1, atol=1e-8)
+      and abs(min(ew) - pr.ENTRY_PRINTED) < 5e-5
+      and not np.any(np.isclose(hold["zoh"], pr.ENTRY_PRINTED, atol=1e-3)))
+
+# %% [markdown]
+# Under the entry-wise reading the hold matrix is $(e-1)\,\mathbf 1\mathbf 1^T$, of rank one: every
+# input, disturbance and fault — whatever its $B_\ast$ — enters along $[1, 1]^T$. Under the ZOH
+# reading the fault matrix keeps the printed pattern (fault 1 along $[1, 1]^T$, an eigenvector
+# of $A$, fault 2 not in the state) but with $3.1945 = (e^2-1)/2$, while a unit $B_d$ now enters
+# off that direction. Both facts decide what Steps 1 and 3 do below.
 #
 # The delay is 0.1 s at $T = 1$ s, one whole period: $\tau_k = 1$.
 
 # %%
-plant = ex.example_plant(A_round)
-tau = no.delay_steps(0.1, plant.T)
-Phi, C, Gd = plant.Phi, plant.C, plant.Gamma_d
-print("Gamma =", np.round(plant.Gamma.ravel(), 4), " Gamma_d =", np.round(Gd.ravel(), 4),
-      " Gamma_f =", np.round(plant.Gamma_f, 4).tolist(), " tau =", tau)
+tau = no.delay_steps(0.1, 1.0)
 claim("τ_k = 1 for a 0.1 s delay at T = 1 s", "Sec. 5", "1", f"ceil(0.1/1) = {tau}", "holds",
       evidence=tau == 1)
+printed_e = pr.printed_plant("entry-wise")
+Phi, C, Gd = printed_e.Phi, printed_e.C, printed_e.Gamma_d
+Q = ex.Q_PAPER
 
 # %% [markdown]
 # ## 2. The delay-compensated observer (6) and its error (7)
@@ -152,7 +179,7 @@ for bad, args in (("singular Phi", (np.diag([1.0, 0.0]), np.eye(2), Gd, 1)),
 # the last $\tau$ inputs (`observer.error_system`), and we check the realisation against a
 # direct evaluation of (11).
 #
-# ## 3. Decoupling by eigenstructure assignment (Lemma 2)
+# ## 3. Steps 1 and 2 on the printed plant (Lemma 2)
 #
 # With $H = QC$, Lemma 2 asks for $H\Gamma_d = 0$, $HFC\sum_i\Phi^{i-\tau-1}\Gamma_d = 0$ and either
 # $HL = 0$ (case 1: the rows of $H$ are left eigenvectors of $L$ for the eigenvalue 0) or
@@ -161,24 +188,58 @@ for bad, args in (("singular Phi", (np.diag([1.0, 0.0]), np.eye(2), Gd, 1)),
 # condition then reads $H\sum_{i=1}^{\tau}\Phi^i\Gamma_d = 0$, a condition on $Q$ alone. So Step 1
 # of the paper's algorithm becomes a null-space computation (`eigenstructure.admissible_q`), and
 # Step 2 places the remaining eigenvalues of $L$ on a reduced pair with
-# `scipy.signal.place_poles`. For the example, the admissible set should contain the paper's
-# $Q = [1, -1]$ and nothing else (up to scale):
+# `scipy.signal.place_poles`.
+#
+# One more fact settles Step 1 before any gain is chosen. For $\tau \ge 1$ an impulse of $d$ gives
+# $e(1) = \Gamma_d$ and, by (7), $e(2) = L\Gamma_d + FC\Phi^{-\tau}\Gamma_d = \Phi\Gamma_d$: the
+# first two Markov parameters of $G_{rd}$ are $QC\Gamma_d$ and $QC\Phi\Gamma_d$ *whatever* $F$ is
+# (`printed.fixed_markov`). Both must vanish for $G_{rd} = 0$. The table runs Step 1 for both
+# readings and both unit vectors $B_d$: $QC\Gamma_d$ for the paper's $Q = [1, -1]$; the $Q$ that
+# Step 1 picks instead; its fixed second Markov parameter, and the same parameter realised from
+# the state space of (7) with the published gain and with a gain from plain pole placement; and
+# what case 1 of Lemma 2 admits.
 
 # %%
-Q_basis = es.admissible_q(Phi, C, Gd, tau)
-Q = ex.Q_PAPER
-print("admissible Q (orthonormal H):", np.round(Q_basis, 4).tolist())
-claim("Q = [1, −1] gives Q C Γ_d = 0", "Sec. 5, Step 1", "0",
-      f"{np.linalg.norm(Q @ C @ Gd):.0e}; the admissible set is exactly the line through [1, −1]",
-      "holds", evidence=Q_basis.shape == (1, 2) and np.linalg.norm(Q @ C @ Gd) < 1e-12
-      and abs(abs(Q_basis @ Q.T)[0, 0] / np.sqrt(2) - 1) < 1e-12)
+F_placed = study.plain_pole_placement(Phi, C, tau, [0.3, 0.35])
+step1 = pr.step1_rows(Q, {"paper F": ex.F_PAPER, "placed F": F_placed}, tau)
+show_table(step1, fmt=".4f")
+ew1 = [r for r in step1 if r["reading"] == "entry-wise"]
+zoh1 = [r for r in step1 if r["reading"] == "ZOH"]
+m2 = [[r[k] for k in ("Q C Φ Γ_d (fixed)", "2nd Markov of G_rd, paper F",
+                     "2nd Markov of G_rd, placed F")] for r in zoh1]   # equal: F plays no part
+claim("Step 1: Q = [1, −1] gives Q C Γ_d = 0", "Sec. 5, Step 1", "0",
+      f"entry-wise: {max(abs(r['Q C Γ_d, Q = [1, −1]']) for r in ew1):.0e} for either unit "
+      f"B_d; ZOH: {zoh1[0]['Q C Γ_d, Q = [1, −1]']:+.4f} (B_d = e1), "
+      f"{zoh1[1]['Q C Γ_d, Q = [1, −1]']:+.4f} (e2)", "holds only with the entry-wise hold",
+      evidence=all(abs(r["Q C Γ_d, Q = [1, −1]"]) < 1e-12 for r in ew1)
+      and all(abs(r["Q C Γ_d, Q = [1, −1]"]) > 0.5 for r in zoh1))
+Q_case1 = es.admissible_q(Phi, C, Gd, tau)   # entry-wise plant, either unit B_d
+claim("a decoupled residual exists (the algorithm does not stop at Step 2)", "Sec. 5, Steps 1–2",
+      "yes: Q = [1, −1] and the printed F", "entry-wise: yes, case 1 admits exactly the line "
+      f"through {pr.as_text(Q_case1 / Q_case1[0, 0])}; ZOH, unit B_d: no Q for any F — the Q "
+      f"of Step 1 leaves Q C Φ Γ_d = {abs(zoh1[0]['Q C Φ Γ_d (fixed)']):.4f} (B_d = e1) in "
+      "G_rd, paper F and placed F alike",
+      "holds only with the entry-wise hold",
+      evidence=Q_case1.shape == (1, 2) and np.allclose(Q_case1 / Q_case1[0, 0], Q)
+      and all(r["case 1 admits"] != "no Q" and abs(r["Q C Φ Γ_d (fixed)"]) < 1e-12
+              for r in ew1) and all(r["case 1 admits"] == "no Q" for r in zoh1)
+      and all(np.allclose(m, m[0]) and abs(m[0]) > 1 for m in m2))
 
 # %% [markdown]
-# ### The published gain
+# With the entry-wise hold the disturbance enters along $[1, 1]^T$, an eigenvector of $\Phi$, so
+# $Q = [1, -1]$ meets both fixed conditions and is the only admissible $Q$ (up to scale). With the
+# exact hold and a unit $B_d$, $\Gamma_d$ and $\Phi\Gamma_d$ span the plane, no non-zero $Q$
+# annihilates both, and no gain can help: the example as printed has *no* disturbance-decoupled
+# residual under a correct zero-order hold. Only a $B_d$ along an eigenvector of $A$ escapes this
+# ($[1, 1]^T$ with $Q = [1, -1]$, or $[1, -1]^T$ with $Q = [1, 1]$); the alternative of Part II
+# uses the first.
+#
+# ### Step 2: the published gain
 #
 # The paper's gain is $F = \left[\begin{smallmatrix}20.41 & 19.41\\ 19.41 & 20.41
 # \end{smallmatrix}\right]$ with $L = \left[\begin{smallmatrix}1 & 1\\ 1 & 1\end{smallmatrix}
-# \right]$:
+# \right]$. $L = \Phi - FC\Phi^{-1}$ involves only $\Phi$, so it is the same under both readings;
+# the Lemma 2 quantities are those of the entry-wise plant:
 
 # %%
 L_paper = no.observer_matrix(Phi, C, ex.F_PAPER, tau)
@@ -186,48 +247,20 @@ eig_paper = np.sort(np.linalg.eigvals(L_paper).real)
 res_paper = es.lemma2_residuals(Phi, C, Gd, tau, ex.F_PAPER, Q)
 print("L = Phi - F C Phi^-1 =", np.round(L_paper, 5).tolist(), "  eigenvalues:", eig_paper)
 print("Lemma 2 quantities:", {k: f"{v:.1e}" for k, v in res_paper.items()})
-claim("L = Φ − F C Φ^{−1}", "Sec. 5, Step 2", "[[1, 1], [1, 1]]",
-      f"{np.round(L_paper, 4).tolist()}", "holds", evidence=np.max(np.abs(L_paper - 1.0)) < 1e-4
+claim("L = Φ − F C Φ^{−1} (with C = I)", "Sec. 5, Step 2", "[[1, 1], [1, 1]]",
+      pr.as_text(np.round(L_paper, 4)), "holds", evidence=np.max(np.abs(L_paper - 1.0)) < 1e-4
       and res_paper["H L"] < 1e-10 and res_paper["H Gamma_d"] < 1e-12)
 claim("the observer designed in Step 2 is a valid (stable) observer", "Sec. 5", "implied",
-      f"eig(L) = {{{eig_paper[0]:.0e}, {eig_paper[1]:.4f}}}: an unstable mode at 2", "fails",
-      evidence=abs(eig_paper[1] - 2.0) < 1e-4 and abs(eig_paper[0]) < 1e-10)
+      f"eig(L) = {{{eig_paper[0]:.0e}, {eig_paper[1]:.4f}}}: an unstable mode at "
+      f"{eig_paper[1]:.4f}", "fails", evidence=eig_paper[1] > 1 and abs(eig_paper[0]) < 1e-10)
 
 # %% [markdown]
 # The arithmetic is right and so is the decoupling: $[1, -1]$ is a left eigenvector of $L$ for 0.
 # But the other eigenvalue is 2. The published $L$ is in fact the continuous-time $A$ again, and
-# its unstable eigenvector is $[1, 1]^T$ — precisely the direction in which the disturbance enters
-# ($L\Gamma_d = 2\Gamma_d$). The observer's estimate diverges; the residual cannot see it only
-# because $H$ annihilates that direction.
-#
-# ### A design with all free eigenvalues inside the unit circle
-#
-# Keeping $H = QC$ as the left eigenvector for 0 and placing the free eigenvalue at 0.3. For
-# comparison, python-control's `place` is asked for the same spectrum $\{0, 0.3\}$ on the dual
-# pair, with no say over the eigenvectors:
-
-# %%
-design = es.decoupled_observer(Phi, C, Gd, tau, [0.3], Q=Q)
-F_new, L_new = design.F, design.L
-eig_new = np.sort(np.linalg.eigvals(L_new).real)
-h0 = study.left_eigenvector(L_new, 0.0)
-print("F =", np.round(F_new, 4).tolist(), "\nL =", np.round(L_new, 4).tolist(),
-      "\neig(L) by numpy:", eig_new, "  left eigenvector for 0:", np.round(h0, 6))
-L_ct = no.observer_matrix(Phi, C, study.plain_pole_placement(Phi, C, tau, [0.0, 0.3]), tau)
-eig_ct = np.sort(np.linalg.eigvals(L_ct).real)
-print("ct.place: eig(L) =", np.round(eig_ct, 6), f" |H L| = {np.linalg.norm(Q @ C @ L_ct):.3f}")
-assert np.allclose(eig_ct, [0.0, 0.3], atol=1e-8) and np.linalg.norm(Q @ C @ L_ct) > 1e-3
-claim("a decoupling F exists with a stable observer", "ours", "—",
-      f"F = {np.round(F_new, 3).tolist()}, eig(L) = {{0, 0.3}}, |HL| = "
-      f"{np.linalg.norm(Q @ C @ L_new):.0e}", "corrected design",
-      evidence=np.allclose(eig_new, [0.0, 0.3], atol=1e-10)
-      and np.allclose(h0, [1.0, -1.0], atol=1e-10) and np.linalg.norm(Q @ C @ L_new) < 1e-10)
-
-# %% [markdown]
-# Eigenvalues alone are not enough: python-control's `place` puts the spectrum at $\{0, 0.3\}$ too
-# but with the wrong left eigenvector, so $HL \neq 0$ and the disturbance leaks in. The
-# eigenvector is what the decoupling needs. Once $HL = 0$ fixes $HF$, the rest of $F$ moves only
-# the free eigenvalue (and its eigenvector); the published design put that eigenvalue at 2.
+# its unstable eigenvector is $[1, 1]^T$ — precisely the direction in which, under the entry-wise
+# reading, the disturbance and every fault enter ($L\Gamma_d = 2\Gamma_d$). The observer's
+# estimate diverges; the residual cannot see it only because $H$ annihilates that direction
+# (Section 7 simulates it).
 #
 # ### Two remarks on Lemma 2 as printed
 #
@@ -260,11 +293,173 @@ claim("Lemma 2 gives G_rd = 0", "Lemma 2", "sufficient (cases 1 and 2)",
 # from zero; in (b) $H\Gamma_d$, the delayed term and $L\Gamma_d$ all vanish and $G_{rd}$ still
 # does not.
 #
-# ## 4. Transfer functions: $G_{rd} = 0$, $G_{rf} \neq 0$
+# ## 4. Steps 3 and 4 as printed: $G_{rf}$, $P$ and the residual
 #
-# For both gains, the published and the corrected one, we measure $G_{rd}$ twice — from the
-# state-space realisation of (7) and by evaluating (11) directly on the unit circle — then
-# $G_{rf}$, and $G_{rd}$ once more for the residual $r_w$ formed from what has arrived:
+# With $HL = 0$, $H(zI-L)^{-1} = z^{-1}H$, and (12) becomes the finite sum of the paper's Remark,
+# for $\tau = 1$: $G_{rf} = QD + z^{-1}H\Gamma_f + z^{-2}H(FC\Phi^{-1}\Gamma_f - FD)$. It splits
+# into a *state path* (the terms in $\Gamma_f$) and a *D path* (the terms in $D$). For the published
+# gain $HF = H$ and $H\Phi^{-1} = H$ (printed below), so the D path is $QD(1 - z^{-2})$: its $z^0$
+# and $z^{-2}$ coefficients are opposite whatever $D$ is. $D$ is not legible; $D = I$ is the one
+# whose $z^{-2}$ term matches the printed one. The table compares, power by power, the printed
+# $G_{rf} = [-z^{-2}, z^{-2}]$ with the state path under each reading and with $G_{rf}$ realised
+# from the state space of (7) with $D = I$ (`printed.grf_rows`, which also checks that the Remark's
+# sum and the realisation agree).
+
+# %%
+s3 = pr.step3(ex.F_PAPER, Q, tau)
+show_table(s3.rows)
+G_e, G_act, state_max = s3.G, s3.G_actuator, s3.state_max
+print(f"H F = {pr.as_text(Q @ ex.F_PAPER)}, H Phi^-1 = {pr.as_text(Q @ np.linalg.inv(Phi))}; "
+      f"largest state-path term {state_max:.0e}; largest |z^0 + z^-2| of the D path over a "
+      f"basis of D {s3.opposite:.0e}")
+print("G_rf with D = D_s (fault 1 an actuator fault only):",
+      {f"z^{k}": pr.as_text(v) for k, v in G_act.items()})
+
+# %%
+claim("G_rf(z) = [−z^{−2}, z^{−2}]", "Sec. 5, Step 3", "[−z^-2, z^-2]",
+      f"(12) gives Q D (1 − z^-2) for every D (state path ≤ {state_max:.0e}, both readings); "
+      f"D = I matches the printed z^-2 term {pr.as_text(G_e[-2])} and adds "
+      f"{pr.as_text(G_e[0])} at z^0", "fails (the direct term Q D of (9) is dropped)",
+      evidence=s3.opposite < 1e-12 and state_max < 1e-12 and set(G_e) == {0, -2}
+      and np.allclose(G_e[-2], pr.G_RF_PRINTED[-2]) and np.allclose(G_e[0], -G_e[-2]))
+col1 = max(abs(v[0, 0]) for v in G_act.values())
+claim("Step 3: G_rf ≠ 0", "Sec. 5, Step 3", "≠ 0", "≠ 0, but the printed Γ_f never reaches r "
+      "(its columns lie along [1, 1], in ker H); with fault 1 an actuator fault only (D = "
+      f"{pr.as_text(pr.D_SENSOR)}) its column of G_rf is {col1:.0e} at every power",
+      "holds only for faults that reach the output directly",
+      evidence=state_max < 1e-12 and all(abs(v[0, 0]) < 1e-12 for v in G_act.values())
+      and max(abs(v[0, 1]) for v in G_act.values()) > 0.5)
+
+# %% [markdown]
+# So the printed $G_{rf}$ is (12) without its direct term, and it needs a $D$ that puts fault 1
+# on an output (fault 1's path through the state is invisible: $\Gamma_f$ sends it along
+# $[1, 1]^T$, which $H$ annihilates under both readings). Were fault 1 an actuator fault only,
+# the residual could not detect it at all.
+#
+# **Step 4.** The paper states that mutual isolation cannot be achieved with a $1\times 2$
+# $G_{rf}$, takes $\Lambda = I$ and reports $P = [-z^2, z^2]^T$ as a minimiser of (14), ending
+# with $r(z) = \left[\begin{smallmatrix}1 & -1\\ \cdot & \cdot\end{smallmatrix}\right]f(z)$ (the
+# second row is not legible). This $P$ looks two steps ahead, so we evaluate (14) on the unit
+# circle with $P$ and $G_{rf}$ as Laurent polynomials (`printed.matching_error`), with the
+# printed $G_{rf}$ and with ours; the exact inverse (13) and the SDP for (14) over causal FIR
+# filters (Section 9) on our $G_{rf}$ give the comparison.
+
+# %%
+s4 = pr.step4(ex.F_PAPER, Q, tau, order=2)
+print("(13):", s4.refusal)
+assert s4.refusal is not None and "full column rank is impossible" in s4.refusal
+PG, J_p, J_o, J_0, fir_p = s4.PG, s4.J_printed, s4.J_ours, s4.J_zero, s4.fir
+print(f"P G_rf (printed) = {pr.as_text(PG[0])} z^0;  J of (14): printed P with printed G_rf "
+      f"{J_p:.4f}, with ours {J_o:.4f};  P = 0: {J_0:.4f};  best causal FIR of order 2: "
+      f"{fir_p['γ from the SDP']:.4f} (sweep {fir_p['sweep max σ']:.4f})")
+
+# %% [markdown]
+# The printed product is a constant: the advance $z^2$ in $P$ undoes the two-step delay of the
+# printed $G_{rf}$, so $I - PG_{rf} = \left[\begin{smallmatrix}0 & 1\\ 1 & 0\end{smallmatrix}
+# \right]$, whose largest singular value is 1. Our $G_{rf} = (1 - z^{-2})[1, -1]$ keeps its
+# direct term, and with it $PG_{rf}$ picks up a factor $z^2 - 1$: along the direction
+# $[1, -1]^T$ the error becomes $2z^2 - 1$, whose modulus reaches 3 at $z = \pm j$. The SDP over
+# causal filters, on the other hand, cannot beat the trivial filter. The rows:
+
+# %%
+claim("P = [−z², z²]^T minimises (14) with Λ = I", "Sec. 5, Step 4", "P = [−z², z²]^T",
+      f"with the printed G_rf, J = {J_p:.4f}, the least possible (J ≥ 1 for every P, Section 9), "
+      f"but P looks {pr.max_advance(pr.P_PRINTED)} steps ahead; with G_rf of (12), J = "
+      f"{J_o:.4f}, worse than P = 0 ({J_0:.4f}); best causal FIR of order 2: "
+      f"{fir_p['γ from the SDP']:.4f}", "holds only for the printed G_rf, and not causally",
+      evidence=abs(J_p - 1) < 1e-9 and pr.max_advance(pr.P_PRINTED) == 2
+      and J_o > J_0 + 1 and abs(J_0 - 1) < 1e-9 and abs(fir_p["γ from the SDP"] - 1) < 1e-5
+      and abs(fir_p["sweep max σ"] - 1) < 1e-5)
+claim("r(z) = P G_rf f, first row [1, −1]", "Sec. 5, Step 4", "[[1, −1], …] f(z)",
+      f"P G_rf = {pr.as_text(PG[0])} (a constant) from the printed P and G_rf", "holds",
+      evidence=set(PG) == {0} and np.allclose(PG[0][0], pr.R_ROW_PRINTED))
+rank_PG = np.linalg.matrix_rank(PG[0])
+cols_opposite = all(np.allclose(v[:, 1], -v[:, 0]) for v in G_e.values())
+claim("curves 1 and 2 of Fig. 3 signal the sensor and the actuator fault respectively",
+      "Sec. 5, Fig. 3", "almost", f"the printed r(z) has rank {rank_PG} and r_2 = −r_1: both "
+      "curves carry f_1 − f_2; with G_rf of (12) the two faults' columns are opposite at every "
+      "power, so no P can tell f_1 from −f_2", "fails",
+      evidence=rank_PG == 1 and np.allclose(PG[0][1], -PG[0][0]) and cols_opposite)
+
+# %% [markdown]
+# The printed $P$ does attain the least value of (14), $J = 1$, for the printed $G_{rf}$ — but so
+# does $P = 0$, and it needs the residual two samples ahead. With the direct term restored it is
+# no minimiser at all. The residual it produces does not isolate anything: its two components
+# are the same signal with opposite signs, the difference of the two faults. With the printed
+# $\Gamma_f$ even that is the best any filter could do, since the two faults' columns of
+# $G_{rf}$ are opposite: a residual sees $f_1 - f_2$ and nothing else.
+#
+# # Part II — a corrected alternative
+#
+# ## 5. An exactly sampled plant on which the paper's steps work
+#
+# Part I leaves four problems: the sampled matrices use an entry-wise exponential; with the exact
+# hold a unit $B_d$ cannot be decoupled by any gain; the printed $\Gamma_f$ hides fault 1 from
+# the residual's state path; the published gain is unstable. The alternative (the plant
+# `pipelines/ncs_detection.py` also builds, `example.example_plant`) keeps the printed $A$, $Q$,
+# $C = I$, $\tau = 1$ and the two kinds of fault, samples exactly with `scipy.signal.cont2discrete`,
+# and chooses the rest:
+#
+# * $B_d = [1, 1]^T$: with the exact hold this is the one direction (up to scale) for which the
+#   paper's $Q = [1, -1]$ decouples (Section 3);
+# * $f = (f_s, f_a)$, sensor fault first as in the legend of Fig. 3: $B = [1, 0]^T$,
+#   $B_f = [0\;\; B]$ (the actuator fault enters with the input) and
+#   $D = \left[\begin{smallmatrix}0 & 0\\ 1 & 0\end{smallmatrix}\right]$ (the sensor fault
+#   corrupts output 2). Its $\Gamma_f$ has the opposite pattern to the printed one — the first
+#   column zero — and the actuator fault now reaches $H$.
+
+# %%
+plant = ex.example_plant(A_round)
+Phi, C, Gd = plant.Phi, plant.C, plant.Gamma_d
+Q_basis = es.admissible_q(Phi, C, Gd, tau)
+print("Gamma =", pr.as_text(plant.Gamma), " Gamma_d =", pr.as_text(Gd), " Gamma_f =",
+      pr.as_text(plant.Gamma_f), " H Gamma_f =", pr.as_text(Q @ C @ plant.Gamma_f))
+print("admissible Q (orthonormal H):", pr.as_text(Q_basis))
+claims.target("the alternative keeps the paper's Q", "book's reconstruction (B_d = [1, 1]^T, "
+              "exact hold)", f"|Q C Γ_d| = {np.linalg.norm(Q @ C @ Gd):.0e}; case 1 admits "
+              f"exactly the line through [1, −1]; H Γ_f = {pr.as_text(Q @ C @ plant.Gamma_f)}",
+              "met", evidence=Q_basis.shape == (1, 2) and np.linalg.norm(Q @ C @ Gd) < 1e-12
+              and abs(abs(Q_basis @ Q.T)[0, 0] / np.sqrt(2) - 1) < 1e-12
+              and abs((Q @ C @ plant.Gamma_f)[0, 1]) > 0.5 and not plant.Gamma_f[:, 0].any())
+
+# %% [markdown]
+# ### A design with all free eigenvalues inside the unit circle
+#
+# Keeping $H = QC$ as the left eigenvector for 0 and placing the free eigenvalue at 0.3. For
+# comparison, python-control's `place` is asked for the same spectrum $\{0, 0.3\}$ on the dual
+# pair, with no say over the eigenvectors:
+
+# %%
+design = es.decoupled_observer(Phi, C, Gd, tau, [0.3], Q=Q)
+F_new, L_new = design.F, design.L
+eig_new = np.sort(np.linalg.eigvals(L_new).real)
+h0 = study.left_eigenvector(L_new, 0.0)
+print("F =", np.round(F_new, 4).tolist(), "\nL =", np.round(L_new, 4).tolist(),
+      "\neig(L) by numpy:", eig_new, "  left eigenvector for 0:", np.round(h0, 6))
+L_ct = no.observer_matrix(Phi, C, study.plain_pole_placement(Phi, C, tau, [0.0, 0.3]), tau)
+eig_ct = np.sort(np.linalg.eigvals(L_ct).real)
+print("ct.place: eig(L) =", np.round(eig_ct, 6), f" |H L| = {np.linalg.norm(Q @ C @ L_ct):.3f}")
+assert np.allclose(eig_ct, [0.0, 0.3], atol=1e-8) and np.linalg.norm(Q @ C @ L_ct) > 1e-3
+claims.target("a decoupling F with a stable observer", "book's corrected design (free "
+              "eigenvalue 0.3)", f"F = {np.round(F_new, 3).tolist()}, eig(L) = "
+              f"{{{eig_new[0]:.0e}, {eig_new[1]:.4f}}}, |HL| = "
+              f"{np.linalg.norm(Q @ C @ L_new):.0e}", "met",
+              evidence=np.allclose(eig_new, [0.0, 0.3], atol=1e-10)
+              and np.allclose(h0, [1.0, -1.0], atol=1e-10)
+              and np.linalg.norm(Q @ C @ L_new) < 1e-10)
+
+# %% [markdown]
+# Eigenvalues alone are not enough: python-control's `place` puts the spectrum at $\{0, 0.3\}$ too
+# but with the wrong left eigenvector, so $HL \neq 0$ and the disturbance leaks in. The
+# eigenvector is what the decoupling needs. Once $HL = 0$ fixes $HF$, the rest of $F$ moves only
+# the free eigenvalue (and its eigenvector); the published design put that eigenvalue at 2.
+#
+# ## 6. Transfer functions: $G_{rd} = 0$, $G_{rf} \neq 0$
+#
+# For both gains, the published and the corrected one, we measure $G_{rd}$ on the alternative
+# twice — from the state-space realisation of (7) and by evaluating (11) directly on the unit
+# circle — then $G_{rf}$, and $G_{rd}$ once more for the residual $r_w$ formed from what has
+# arrived:
 
 # %%
 rows = study.transfer_rows(plant, {"paper": ex.F_PAPER, "corrected": F_new}, Q, tau)
@@ -273,17 +468,17 @@ show_table(rows, fmt={"max σ(G_rd), state space": ".1e", "max |(11)|, direct": 
 mk = study.grf_markov(plant, F_new, Q, tau)
 print("Markov parameters of G_rf (corrected): ", np.round(mk, 6).tolist())
 assert np.allclose(study.grf_markov(plant, ex.F_PAPER, Q, tau), mk, atol=1e-4)
-hgf = float((Q @ C @ plant.Gamma_f[:, 1])[0])
-claim("G_rd(z) = 0", "eq. (11), Lemma 2", "0",
-      f"max over 2001 frequencies {max(r['max σ(G_rd), state space'] for r in rows):.0e} "
+rem = pr.laurent_sum(*pr.remark_grf(plant, F_new, Q, tau))   # the Remark's sum, checked below
+claim("G_rd(z) = 0", "eq. (11), Lemma 2 (alternative)", "0",
+      f"max over the frequency grid {max(r['max σ(G_rd), state space'] for r in rows):.0e} "
       "(both designs)", "holds",
       evidence=all(max(r["max σ(G_rd), state space"], r["max |(11)|, direct"],
                        r["max σ(G_rd), r_w"]) < 1e-12 for r in rows))
-claim("G_rf(z) ≠ 0", "eq. (12), Step 3", "≠ 0",
-      f"G_rf = [−1, 0] + [0, {mk[1, 1]:.4f}] z^-1 + [1, 1] z^-2 (same for both designs), "
-      f"‖G_rf‖∞ = {rows[1]['max σ(G_rf)']:.3f}", "holds",
+claim("G_rf(z) ≠ 0", "eq. (12), Step 3 (alternative)", "≠ 0",
+      f"G_rf = {pr.as_text(mk[0])} + {pr.as_text(mk[1])} z^-1 + {pr.as_text(mk[2])} z^-2 (same "
+      f"for both designs), ‖G_rf‖∞ = {rows[1]['max σ(G_rf)']:.3f}", "holds",
       evidence=all(r["max σ(G_rf)"] > 1.0 for r in rows)
-      and np.allclose(mk, [[-1, 0], [0, hgf], [1, 1], [0, 0]], atol=1e-9))
+      and all(np.allclose(mk[k], rem.get(-k, 0.0), atol=1e-9) for k in range(len(mk))))
 
 # %% [markdown]
 # Because $HL = 0$, $H(zI-L)^{-1} = z^{-1}H$ and the residual is a finite impulse response in the
@@ -298,11 +493,11 @@ claim("G_rf(z) ≠ 0", "eq. (12), Step 3", "≠ 0",
 # $QC\Phi^{-\tau}$ (rather than $QC$) is the left eigenvector of $L$ for 0 and $QC\Gamma_d = 0$;
 # in the example $H\Phi = H$, so both residuals are decoupled by the same design.
 #
-# ## 5. What the unstable mode does
+# ## 7. What the unstable mode does
 #
-# With a stabilising state feedback $u = -K_c\hat x$ (eigenvalues of $\Phi - \Gamma K_c$ at 0.5,
-# 0.6; the plant itself is unstable), a random disturbance $d \in [-1, 1]$ and no fault, over 25
-# samples:
+# On the alternative, with a stabilising state feedback $u = -K_c\hat x$ (eigenvalues of
+# $\Phi - \Gamma K_c$ at 0.5, 0.6; the plant itself is unstable), a random disturbance
+# $d \in [-1, 1]$ and no fault, over 25 samples:
 
 # %%
 Kc = ex.stabilising_feedback(plant, [0.5, 0.6])
@@ -350,20 +545,23 @@ try:
     no.simulate(plant, tv["gains"], Q, np.full(40, 3), np.zeros((40, 1)), tv["d"], tv["f"])
 except ValueError as err:
     print("tau_k = 3:", err)
+    assert "exceeds the bound" in str(err)
 else:
     raise AssertionError("a delay beyond the designed gains was accepted")
-claim("decoupling under a time-varying bounded delay", "beyond the paper (assumes τ constant)",
-      "—", f"τ_k ∈ {{0,1,2}} random: r = 0 to {tv['max |r| fault-free']:.0e}, switched error "
-      f"contracts (ρ^(1/6) ≤ {tv['rho6']:.2f})", "holds for this design",
-      evidence=tv["mismatch"] < 1e-10 and tv["rho6"] < 0.31 and tv["max |r| fault-free"] < 1e-9)
+claims.target("decoupling under a time-varying bounded delay", "book's extension (the paper "
+              "assumes τ constant)", f"τ_k ∈ {{0, 1, 2}} random: r = 0 to "
+              f"{tv['max |r| fault-free']:.0e}, switched error contracts (ρ^(1/6) = "
+              f"{tv['rho6']:.2f}), (7) matches the simulation to {tv['mismatch']:.0e}", "met",
+              evidence=tv["mismatch"] < 1e-10 and tv["rho6"] < 0.31
+              and tv["max |r| fault-free"] < 1e-9)
 
 # %% [markdown]
-# ## 6. Figures 2 and 3 of the paper
+# ## 8. Figures 2 and 3 of the paper, on the alternative
 #
 # Fig. 2 shows a random disturbance and the fault-free residual; Fig. 3 a sensor fault and an
 # actuator fault of amplitude 10 from 4 s and 7 s. The paper's axis labels for Fig. 3 are not
 # legible; we plot the residual (9) of the corrected design (the published gain gives the same
-# residual, Sec. 4) and, since one residual cannot tell the faults apart (Sec. 7), the two
+# residual, Section 6) and, since one residual cannot tell the faults apart (Section 9), the two
 # components it is made of — the response to each fault alone, without disturbance. The residual
 # is linear in the inputs, so with the disturbance decoupled the two parts must add up to it.
 
@@ -372,13 +570,19 @@ resp = study.fault_responses(plant, F_new, Q, tau, Kc, rng.uniform(-1.0, 1.0, (1
                              onsets=(4.0, 7.0), amplitude=10.0)
 fig = figures.paper_figures_2_3(resp)
 assert np.allclose(resp.r_faults, resp.parts.sum(axis=0), atol=1e-8)
+grd_zoh = pr.markov_laurent(no.g_rd(pr.printed_plant("ZOH"), ex.F_PAPER, Q, tau))
 claim("fault-free residual is zero under a random disturbance", "Fig. 2", "≈ 0",
-      f"max |r| = {np.abs(resp.r_fault_free).max():.0e}", "holds",
-      evidence=np.abs(resp.r_fault_free).max() < 1e-9)
-claim("sensor and actuator faults (amplitude 10, 4 s, 7 s) show in the residual", "Fig. 3",
-      "yes", f"sensor: a pulse of −10 lasting 2 s; actuator: settles at "
-      f"{resp.parts[1][-1]:.2f}", "holds",
-      evidence=np.isclose(resp.parts[0][4], -10) and np.isclose(resp.parts[0][6], 0, atol=1e-8)
+      f"alternative: max |r| = {np.abs(resp.r_fault_free).max():.0e}; printed plant: G_rd = 0 "
+      "with the entry-wise hold (Section 3), G_rd = " + " + ".join(
+          f"{v[0, 0]:.4f} z^{k}" for k, v in sorted(grd_zoh.items(), reverse=True))
+      + " with the ZOH (B_d = e1, any F)", "holds (not under a ZOH of the printed B_d)",
+      evidence=np.abs(resp.r_fault_free).max() < 1e-9 and set(grd_zoh) == {-1, -2}
+      and all(abs(r["2nd Markov of G_rd, paper F"]) < 1e-12 for r in ew1))
+pulse = resp.parts[0][np.abs(resp.parts[0]) > 1e-8]
+claim("sensor and actuator faults (amplitude 10, 4 s, 7 s) show in the residual",
+      "Fig. 3 (alternative)", "yes", f"sensor: a pulse of {pulse.min():.1f} lasting "
+      f"{pulse.size * plant.T:.0f} s; actuator: settles at {resp.parts[1][-1]:.2f}", "holds",
+      evidence=np.isclose(resp.parts[0][4], -10) and pulse.size == 2
       and np.isclose(resp.parts[1][-1], 10 * (1 + mk[1, 1])))
 
 # %% [markdown]
@@ -386,7 +590,7 @@ claim("sensor and actuator faults (amplitude 10, 4 s, 7 s) show in the residual"
 # actuator fault as a persistent offset. Both are seen; which one occurred cannot be read off a
 # single residual once the two overlap.
 #
-# ## 7. Isolation: the inverse (13) and model matching (14)
+# ## 9. Isolation on the alternative: the inverse (13) and model matching (14)
 #
 # The filter (13), $P = \Lambda(P_0G_{rf})^{-1}P_0$, makes $PG_{rf} = \Lambda$ diagonal; it needs
 # $G_{rf}$ to have full *column* rank (the paper says row rank in one place and column rank in
@@ -397,11 +601,14 @@ G_rf = no.g_rf(plant, F_new, Q, tau)
 try:
     mm.exact_inverse(G_rf)
 except ValueError as err:
+    refusal_alt = str(err)
     print("(13):", err)
+else:
+    raise AssertionError("(13) accepted a 1 x 2 G_rf")
 
 # %% [markdown]
-# The paper then minimises (14), $J = \|\Lambda - P(z)G_{rf}(z)\|_\infty$ with $\Lambda = I$,
-# and reports a $P$ (illegible in the scan). We solve (14) for FIR filters
+# The paper then minimises (14), $J = \|\Lambda - P(z)G_{rf}(z)\|_\infty$ with $\Lambda = I$.
+# We solve (14) for FIR filters
 # $P(z) = \sum_{j=0}^{N}P_jz^{-j}$ as an SDP (discrete bounded-real lemma, cvxpy with Clarabel)
 # and check each optimum with a dense frequency sweep of the achieved error
 # (`isolation.fir_matching_rows`). Two more checks follow: $J$ for a random FIR filter of order
@@ -418,10 +625,15 @@ print(f"a random FIR P gives J = {J_random:.3f};  ||G_rf||_inf: SDP {norm_sdp:.6
 assert all(abs(r["γ from the SDP"] - r["sweep max σ"]) < 1e-5 * max(1, r["sweep max σ"])
            for r in mm_rows)
 assert abs(norm_sdp - norm_sweep) < 1e-5 * norm_sweep
-claim("a P minimising (14) isolates the two faults", "Sec. 5, Step 4", "P found, 2-component r",
-      f"min J = {mm_rows[-1]['γ from the SDP']:.4f} for every FIR order, attained by P ≈ 0; "
-      "J ≥ 1 for every P", "fails (no isolation possible)",
-      evidence=all(abs(r["γ from the SDP"] - 1) < 1e-5 for r in mm_rows)
+orders = ", ".join(str(r["FIR order N"]) for r in mm_rows)
+claim("mutual isolation cannot be achieved with a 1 × 2 G_rf", "Sec. 5, Step 4",
+      "cannot; P chosen to minimise (14)", "(13) refused for the printed structure and the "
+      f"alternative; min J over FIR P = {max(r['γ from the SDP'] for r in mm_rows):.4f} for "
+      f"N = {orders} (alternative) and {fir_p['γ from the SDP']:.4f} for N = 2 (printed), "
+      f"attained by P ≈ 0 (largest tap {max(r['max |P_j|'] for r in mm_rows):.0e}); a random P: "
+      f"J = {J_random:.3f}", "holds",
+      evidence=all("full column rank is impossible" in m for m in (s4.refusal, refusal_alt))
+      and all(abs(r["γ from the SDP"] - 1) < 1e-5 for r in [*mm_rows, fir_p])
       and J_random >= 1 - 1e-9)
 
 # %% [markdown]
@@ -429,11 +641,13 @@ claim("a P minimising (14) isolates the two faults", "Sec. 5, Step 4", "P found,
 # at each frequency the $1\times 2$ matrix $G_{rf}$ has a null vector $v$, and
 # $(I - PG_{rf})v = v$. With one residual and two faults, the model-matching route returns the
 # trivial filter; a two-component residual made by filtering one scalar residual cannot isolate.
+# This is what the paper says too; its printed $P$ (Section 4) reaches the same bound with the
+# printed $G_{rf}$, and its residual is no more informative than $P = 0$.
 # Isolation needs more residuals than the example has outputs spare after decoupling (Step 1
 # leaves only one admissible $Q$). `model_matching.exact_inverse` handles the full-column-rank
 # case (tested in the library's tests).
 #
-# ## 8. Detection under measurement noise (pipeline)
+# ## 10. Detection under measurement noise (pipeline)
 #
 # The paper's simulations have no measurement noise. `pipelines/ncs_detection.py` adds Gaussian
 # noise on both outputs (σ = 0.02 and 0.1) to the random disturbance, injects a step fault of
@@ -461,13 +675,13 @@ show_table(detection.quiet_rows(det), fmt={"smallest J with no false alarm": ".3
 cases, J = detection.cases(det), np.array(det["thresholds"])
 quiet = {(s, obs): detection.quiet_threshold(cases[(s, "actuator", obs)], J)
          for s in (0.02, 0.1) for obs in ("decoupled", "not_decoupled")}
-assert det["batch_check_error_decade"] <= 1e-9
-claim("decoupling improves detection", "implied (Sec. 3)", "—",
-      "no-false-alarm threshold " + ", ".join(f"σ={s}: {quiet[s, 'decoupled'][0]:.2f} vs "
-                                              f"{quiet[s, 'not_decoupled'][0]:.2f}"
-                                              for s in (0.02, 0.1)), "holds (pipeline)",
-      evidence=all(quiet[s, "not_decoupled"][0] > 3 * quiet[s, "decoupled"][0]
-                   and quiet[s, "decoupled"][1] == 1.0 for s in (0.02, 0.1)))
+assert detection.batch_check_error(det) <= 1e-9
+claims.target("decoupling improves detection under noise", "book's detection study (margin 3×)",
+              "no-false-alarm threshold " + ", ".join(
+                  f"σ={s}: {quiet[s, 'decoupled'][0]:.2f} vs "
+                  f"{quiet[s, 'not_decoupled'][0]:.2f}" for s in (0.02, 0.1)), "met (pipeline)",
+              evidence=all(quiet[s, "not_decoupled"][0] > 3 * quiet[s, "decoupled"][0]
+                           and quiet[s, "decoupled"][1] == 1.0 for s in (0.02, 0.1)))
 
 # %% [markdown]
 # With decoupling, only noise reaches the fault-free residual, and a threshold a few noise
@@ -480,24 +694,34 @@ claim("decoupling improves detection", "implied (Sec. 3)", "—",
 # sensor fault are disturbance excursions that happen to come after the onset, not the fault.
 #
 # ## Claims checked
+#
+# The paper's claims, then (apart) the book's own targets: the corrected design, the time-varying
+# delay and the detection study.
 
 # %%
+claims.expect(19, 4)
 claims.show()
-assert len(claims) >= 10
 
 # %% [markdown]
 # ## What this chapter adds to the source
 #
-# - The example's sampled matrices traced to an entry-wise exponential in the zero-order hold,
-#   and a consistent reconstruction with an exact hold.
+# - The example run on its printed structure under both readings of the sampling: the printed
+#   $\Gamma_f$ and the entry 1.7183 come from an entry-wise exponential; with a correct hold the
+#   printed unit $B_d$ admits no decoupled residual for any gain (an $F$-independent Markov
+#   parameter of $G_{rd}$).
+# - The printed $G_{rf}$, $P$ and $r(z)$ compared term by term: $G_{rf}$ lacks the direct term
+#   $QD$, the printed $\Gamma_f$ never reaches the residual (so fault 1 is seen only through
+#   $D$), the printed $P$ attains the bound $J = 1$ only for the printed $G_{rf}$ and only two
+#   steps ahead, and its residual carries one signal, $f_1 - f_2$, in both components.
 # - The published observer shown to have an unstable mode at 2, aligned with the disturbance: the
-#   estimate diverges while the residual stays decoupled. A corrected gain with all free
-#   eigenvalues inside the unit circle and the same residual.
+#   estimate diverges while the residual stays decoupled.
+# - A corrected alternative: an exactly sampled plant on which the paper's steps work, and a gain
+#   with all free eigenvalues inside the unit circle and the same residual.
 # - Step 1 and Step 2 of the algorithm as a null-space computation and a reduced pole placement,
 #   for any system, with clear errors when Lemma 2 cannot be met; two gaps in Lemma 2 as printed
 #   (the summed condition for $\tau \ge 2$, and case 2) shown with counterexamples.
 # - A time-varying bounded delay with one gain per delay, decoupling kept under switching.
-# - The isolation step settled: (13) inapplicable, and the optimum of (14) is the trivial $P = 0$
-#   with $J = 1$ for any filter.
+# - The isolation step settled: (13) inapplicable, the optimum of (14) is $J = 1$, attained by
+#   the trivial $P = 0$, for any filter.
 # - A noisy detection study: false alarms and detection delay against the threshold, with and
 #   without decoupling.

@@ -33,7 +33,7 @@ import numpy as np
 
 from ftcbook.book.claims import ClaimsTable
 from ftcbook.book.tables import show_table
-from ftcbook.smc import figures, study
+from ftcbook.smc import figures, narratives, study
 from ftcbook.smc import lyapunov_sdp as sdp
 from ftcbook.smc.fault_matrix import ThesisExample
 
@@ -60,17 +60,26 @@ tsm = ex.tsm
 # (4.35). Eq. (4.34) prints $(\beta_1,\beta_2) = (0.7, 11)$ next to $(\xi_1, \xi_2) = (13/7,
 # 11/15)$ — the exponents in the wrong slots for the ranges stated under (4.8). We keep the
 # printed pairs ($0.7\,s^{13/7}$ and $11\,s^{11/15}$) and relabel them, so `FixedTimeTSM` (which
-# refuses $\xi_1 \ge 1$) gets $\beta_1 = 11,\ \xi_1 = 11/15,\ \beta_2 = 0.7,\ \xi_2 = 13/7$.
+# refuses $\xi_1 \ge 1$ and $\xi_2 \le 1$) gets $\beta_1 = 11,\ \xi_1 = 11/15,\ \beta_2 = 0.7,\
+# \xi_2 = 13/7$. Putting either printed pair back into its printed slot, one at a time, is
+# refused with a `ValueError` that names the slot; the cell asserts both refusals and their
+# messages, so the row below cannot pass on a refusal that did not happen.
 
 # %%
-refusal = study.printed_gains_error(tsm)
-print("(4.34) as printed is refused:", refusal)
+refused = study.printed_gains_errors(tsm)
+print("(4.34) as printed:", {slot: str(err) for slot, err in refused.items()})
+for slot, message in (("xi1", "xi1 = 13/7 must be below 1"), ("xi2", "xi2 = 11/15 must exceed 1")):
+    assert isinstance(refused[slot], ValueError) and message in str(refused[slot]), slot
+ex_ = tsm.exponents
 claims.add("γ1 = 23/11 ∈ (2, ∞), γ2 = 7/5 ∈ (1, 2), odd ratios", "eq. 4.33", "in range",
-           "in range (validated by odd_ratio)", "holds",
-           evidence=tsm.exponents["gamma1"] > 2 and 1 < tsm.exponents["gamma2"] < 2)
+           f"γ1 = {ex_['gamma1']} = {float(ex_['gamma1']):.3f}, γ2 = {ex_['gamma2']} = "
+           f"{float(ex_['gamma2']):.3f}, accepted by odd_ratio", "holds",
+           evidence=ex_["gamma1"] > 2 and 1 < ex_["gamma2"] < 2)
 claims.add("ξ1 ∈ (0,1), ξ2 > 1 with (ξ1, ξ2) = (13/7, 11/15)", "eqs. 4.8, 4.34", "(13/7, 11/15)",
-           "ξ1 = 13/7 > 1 is refused; the labels are swapped", "misprint, relabelled",
-           evidence=refusal is not None)
+           f"both slots refused (“{refused['xi1']}”, “{refused['xi2']}”); swapped, ξ1 = "
+           f"{ex_['xi1']}, ξ2 = {ex_['xi2']} are accepted", "misprint, relabelled",
+           evidence=all(isinstance(e, ValueError) for e in refused.values())
+           and ex_["xi1"] < 1 < ex_["xi2"])
 
 # %% [markdown]
 # **Settling-time bounds.** With $V = s^2/2$ and $\mu = 1$, (4.12) is
@@ -132,7 +141,8 @@ claims.add("eigenvalues of the (4.22) matrix", "p. 73", "−3.3133, −0.2867",
 claims.add("P = [[1, 2], [2, 3]] is positive definite", "eqs. 4.17, 4.37", "assumed",
            f"eigenvalues {eig_P[0]:.4f}, {eig_P[1]:.4f}; det = {np.linalg.det(P_thesis):.0f}",
            "does not hold", evidence=eig_P.min() < 0)
-claims.add("P E = Cᵀ", "eq. 4.17", "assumed", "holds exactly for C = [2 3] (the C of 4.38)",
+claims.add("P E = Cᵀ", "eq. 4.17", "assumed",
+           f"max |P E − Cᵀ| = {residual:g} with C = {ex.C.ravel().tolist()} (the C of 4.38)",
            "holds", evidence=residual == 0)
 
 # %% [markdown]
@@ -151,12 +161,13 @@ claims.add("P E = Cᵀ", "eq. 4.17", "assumed", "holds exactly for C = [2 3] (th
 # %%
 a1 = sdp.assumption1(ex.E, ex.C)
 print(f"Assumption 1: status {a1.status}, min eig P = {a1.margin:.4f}, p11 = {a1.P[0, 0]:.1f}")
+status_pos = None
 try:
     sdp.assumption1(ex.E, [[1.0, 0.0]])
 except sdp.InfeasibleProgramError as err:
     print("position sensor C = [1 0]:", err)
     status_pos = err.status
-assert status_pos == "infeasible"
+assert status_pos == "infeasible", status_pos
 best2 = sdp.observer_design(ex.A, ex.E, ex.C, c_thesis, require_positive=False)
 best2_L = sdp.observer_design(ex.A, ex.E, ex.C, c_thesis, L=ex.L, require_positive=False)
 cmax = sdp.max_certified_c(ex.A, ex.E, ex.C)
@@ -167,24 +178,33 @@ print(f"best margin at c = 2: {best2.margin:.4f} (designed L), {best2_L.margin:.
 print(f"largest certified c: {cmax.c:.4f} with L = {cmax.L.ravel().round(3)}, P = "
       f"{cmax.P.round(3).tolist()}; {cmax_L.c:.4f} with the printed L")
 print(f"=> certified for δu δg <= {np.sqrt(2 * cmax.c):.3f}, i.e. |Θu| <= {du_max:.2f}")
-for cert in (a1, cmax, cmax_L):   # numpy re-verification
-    v = sdp.verify(cert.P, ex.E, ex.C, L=cert.L, A=ex.A, c=cert.c)
-    assert v["min_eig_P"] > 0 and v["residual_PE_C"] < 1e-7
-    assert cert.L is None or v["min_eig_M"] > 0
 
 # %% [markdown]
 # No $P \succ 0$ and no gain reaches a positive margin at the printed $c = 2$, whether $L$ is
 # designed or the printed one. The largest level that can be certified is an order of magnitude
 # smaller; with $\delta_g = 0.5$ (the Lipschitz constant of $g$) and $\delta_f = 0$ it bounds
-# the fault-weighted input $|\Theta u|$ by the value printed above, and every certificate passes
-# the numpy re-check.
+# the fault-weighted input $|\Theta u|$ by the value printed above. That every certificate passes
+# the numpy re-check is the book's own rule, not a claim of the thesis, so it goes to the
+# targets table; the sign slip gets a number: with the printed $M \prec 0$, the bound
+# $-\tilde e^\top M\tilde e$ that (4.22) puts on $\dot V$ is positive for every $\tilde e \ne 0$.
 
 # %%
+checks = [sdp.verify(cert.P, ex.E, ex.C, L=cert.L, A=ex.A, c=cert.c)
+          for cert in (a1, cmax, cmax_L)]   # numpy re-verification
+worst_P, worst_res = min(v["min_eig_P"] for v in checks), max(v["residual_PE_C"] for v in checks)
+worst_M = min(v["min_eig_M"] for v in checks if "min_eig_M" in v)
+claims.target("every SDP certificate passes a numpy re-check", "book's design rule (Sec. 3)",
+              f"min eig P = {worst_P:.3g}, max |PE − Cᵀ| = {worst_res:.1e}, min eig sym(M) = "
+              f"{worst_M:.2e} over {len(checks)} certificates", "met",
+              evidence=worst_P > 0 and worst_res < 1e-7 and worst_M > 0)
 claims.add("(4.22) can be met at the printed c = 2", "p. 73", "yes (eigenvalues < 0)",
            f"no: best min eig sym(M) = {best2.margin:.3f} over all P ≻ 0, L", "does not hold",
            evidence=best2.margin < 0 and best2_L.margin < 0)
-claims.add("sign of the condition", "eq. 4.22", "M ≺ 0", "the proof needs sym(M) ≻ 0",
-           "sign slip")
+bound = -np.linalg.eigvalsh(0.5 * (M + M.T))   # the range of −ẽᵀMẽ / |ẽ|² in (4.22)
+claims.add("sign of the condition", "eq. 4.22", "M ≺ 0",
+           f"the printed M ≺ 0 makes the bound −ẽᵀMẽ of (4.22) lie in [{bound.min():.4f}, "
+           f"{bound.max():.4f}]·|ẽ|², positive: V may grow; the proof needs sym(M) ≻ 0",
+           "sign slip", evidence=bound.min() > 0)
 claims.add("range of δ bounds certified", "eq. 4.22", "c = 2", f"c ≤ {cmax.c:.4f} (|Θu| ≤ "
            f"{du_max:.2f} with δg = 0.5); {cmax_L.c:.4f} with the printed L", "much narrower",
            evidence=cmax.c < c_thesis and cmax_L.c <= cmax.c + 1e-6)
@@ -203,16 +223,18 @@ claims.add("range of δ bounds certified", "eq. 4.22", "c = 2", f"c ≤ {cmax.c:
 #
 # Four runs are integrated: the fault-tolerant loop with the printed $L$ and with the SDP's $L$
 # of the largest certified $c$, and two ablations, without the disturbance observer
-# ($\hat\Delta_d = 0$) and without the compensation ($u = u^*$).
+# ($\hat\Delta_d = 0$) and without the compensation ($u = u^*$). A fifth, the first one started
+# from $\hat\theta(0) = 1$ instead of 1.5, serves the checks of the figures' descriptions below.
 
 # %%
 runs = study.example_runs(ex, sdp_L=cmax.L)
 fig = figures.figures_4_2_to_4_5(runs["FTC (printed L)"])
 
 # %% [markdown]
-# Figs. 4.2, 4.3 and 4.5 come back in shape: both reference levels are tracked, the state
-# estimate settles after an initial swing, the disturbance estimate overshoots and then locks
-# on. Fig. 4.4 does not: in the healthy first half the fault estimate creeps down from 1.5 and is
+# At the scale of the thesis's axes, Figs. 4.2, 4.3 and 4.5 come back in shape: both reference
+# levels are tracked, the state estimate settles after an initial swing, the disturbance estimate
+# overshoots and then locks on (the finer features the thesis describes are checked below).
+# Fig. 4.4 does not: in the healthy first half the fault estimate creeps down from 1.5 and is
 # still about 0.2 above the true value 1 at 40 s; it ends near 1.2 largely because the true value
 # moved up to meet it. Section 5 shows why (the disturbance observer competes for the same
 # signal). The numbers, with the ablations:
@@ -239,6 +261,103 @@ claims.add("disturbance observed accurately", "Fig. 4.5", "accurate",
            evidence=S["max |Δd−Δd̂| 70–80 s"] < 0.1)
 
 # %% [markdown]
+# **What the thesis says about each figure, checked.** The text under Figs. 4.2–4.5
+# (pp. 73–76) names features of the curves: the estimate of $x_1$ swings at first and differs
+# from $x_1$ after the step of the reference; $x_2$ shows a depression at that step, which the
+# thesis blames on the sine guard (4.9); $\hat\Theta$ is briefly below the new $\Theta = 1.2$
+# and then overshoots it; the disturbance estimate overshoots at first and only a little at the
+# step. `narratives` reads each feature off a run: a swing or a dip is a local extremum of
+# prominence at least 1 mm ($\hat x_1 - x_1$) or 0.1 mm/s ($x_2$); "at the step" means the
+# 5 s after 40 s (10 s for the whole transient of $x_2$, 1 s for the kick in $\hat\Delta_d$).
+# Since $\hat\theta(0) = 1.5$ is our choice, and it leaves $\hat\theta$ near 1.2 rather than 1
+# at 40 s, every feature is also read on a second run started from the healthy value
+# $\hat\theta(0) = 1$.
+#
+# The table lists, per figure, the measures of both runs: for Fig. 4.2 the sign changes and
+# extrema of $\hat x_1 - x_1$ before the step and its size at and after it; for Fig. 4.3 the
+# minima and the peak of $x_2$ after the step, the samples at which the guard acts and how long
+# it can act; for Fig. 4.4 the range of $\hat\theta - \Theta$ in the 5 s after the step and
+# the largest value after it; for Fig. 4.5 the first overshoot of $\hat\Delta_d$ over
+# $\Delta_d$ and the one at the step. The rows then say which sentence each number supports.
+
+# %%
+pair = {"θ̂(0) = 1.5": runs["FTC (printed L)"], "θ̂(0) = 1": study.start_run(ex, 1.0)}
+nar = {k: narratives.all_figures(r, ex) for k, r in pair.items()}
+A_, B_ = nar.values()   # the run above; the run from θ̂(0) = 1
+show_table({f"Fig. {f}: {m}": [A_[f][m], B_[f][m]] for f in A_ for m in A_[f]}, list(nar),
+           index="figure: measure", fmt=".4g")
+f2a, f2b = A_["4.2"], B_["4.2"]
+claims.add("x̂1 swings at first; x1 and x̂1 differ after the step to 2", "Fig. 4.2, pp. 73–74",
+           "oscillation; an error after the step",
+           f"{f2a['extrema before the step']} extrema, {f2a['sign changes before the step']} "
+           f"crossings of x1 before 40 s; after it |x̂1 − x1| ≤ "
+           f"{f2a['max |x̂1 − x1| after the step']:.4f}, as at 40 s; from θ̂(0) = 1 it grows "
+           f"from {f2b['|x̂1 − x1| at the step']:.4f} to {f2b['max |x̂1 − x1| after the step']:.4f}",
+           "a swing, not crossing; the step's error depends on θ̂(0)",
+           evidence=f2a["sign changes before the step"] == 0 < f2a["extrema before the step"]
+           and f2a["max |x̂1 − x1| after the step"] <= f2a["|x̂1 − x1| at the step"]
+           and f2b["max |x̂1 − x1| after the step"] > 5 * f2b["|x̂1 − x1| at the step"])
+
+# %% [markdown]
+# The estimate of $x_1$ swings without ever crossing $x_1$; after the step it keeps the offset it
+# had (from the fault estimate's error) unless the run started from $\hat\theta(0) = 1$, where
+# the step itself opens the gap. The thesis blames that gap on the estimate of $x_2$; the run from
+# $\hat\theta(0) = 1$ points to the fault estimate instead: at the kick the observer's model
+# (4.16) applies $g\hat\theta u$ with $\hat\theta \approx 0.94$ where the plant receives
+# $g\Theta u$ with $\Theta = 1.2$, and the velocity estimate, then the position estimate, fall
+# behind. The other three figures:
+
+# %%
+f3, f4a, f4b = [n["4.3"] for n in nar.values()], A_["4.4"], B_["4.4"]
+claims.add("x2 dips at the step to 2, because of the sine guard (4.9)", "Fig. 4.3, p. 74",
+           "a depression", f"no local minimum of x2 in 40–50 s in either run: it rises to "
+           f"{f3[0]['peak x2']:.3f} m/s at {f3[0]['peak at (s)']:.2f} s and decays; μ < 1 only "
+           f"for |e2| < {f3[0]['guard threshold on |e2|']:.0e} m/s, some "
+           f"{f3[0]['guard acts for (s)']:.0e} s after the step, at none of the samples",
+           "not reproduced", evidence=all(f["local minima of x2"] == 0 == f["samples with μ < 1"]
+                                          for f in f3))
+claims.add("at 40 s Θ̂ is briefly below the new Θ = 1.2, then overshoots", "Fig. 4.4, pp. 75–76",
+           "under, then over", f"θ̂(40 s) = {f4a['θ̂ at the step']:.4f} > {ex.theta[1]}; on 40–45 s "
+           f"θ̂ − Θ ∈ [{f4a['min θ̂ − Θ']:+.4f}, {f4a['max θ̂ − Θ']:+.4f}], a rise of "
+           f"{f4a['rise of θ̂']:.4f}; from θ̂(0) = 1: θ̂(40 s) = {f4b['θ̂ at the step']:.3f}, "
+           f"below Θ to the end (max θ̂ − Θ = {f4b['max θ̂ − Θ after the step']:+.3f})",
+           "not reproduced (either start)",
+           evidence=f4a["θ̂ at the step"] > ex.theta[1] and f4a["rise of θ̂"] < 0.01
+           and f4b["max θ̂ − Θ after the step"] < 0)
+
+# %% [markdown]
+# The guard (4.9) cannot make a dip: it acts only while $|e_2|^{\gamma_2-1} < \tau$, that is
+# $|x_2| < 10^{-5}$ m/s, which the step's kick leaves in well under a microsecond, and $x_2$ then
+# rises once and decays without a minimum. The overshoot of $\hat\Theta$ needs $\hat\theta$
+# to sit near 1 at 40 s; in our runs it is either still near 1.2 (so the step moves it by
+# thousandths) or, from $\hat\theta(0) = 1$, knocked down to 0.86 in the first 0.1 s (the
+# initial kick $u(0) \approx 100$ times the initial output error of $\hat x$ drives (4.20)) and
+# climbing slowly towards 1.2 without reaching it — the coupling of Section 5.
+# The disturbance estimate's two overshoots are each seen, but in different runs: the first one
+# needs the estimate to start below the disturbance and overtake it, the one at the step needs a
+# fault-estimate error at the kick, since the error equation is driven by
+# $Kg(\Theta-\hat\Theta)u$.
+
+# %%
+f5a, f5b = A_["4.5"], B_["4.5"]
+claims.add("Δ̂d overshoots at first, and only slightly at the step to 2", "Fig. 4.5, p. 76",
+           "large, then small", f"θ̂(0) = 1.5: first overshoot {f5a['initial overshoot']:.3f} at "
+           f"{f5a['at (s)']:.1f} s, none at the step (|Δ̂d − Δd| ≤ "
+           f"{f5a['|Δ̂d − Δd| at the step']:.3f}, its value at 40 s); θ̂(0) = 1: none at first "
+           f"(Δ̂d − Δd ≤ {f5b['initial overshoot']:+.3f}), {f5b['overshoot at the step']:.3f} at "
+           "the step", "each holds, in different runs",
+           evidence=f5a["initial overshoot"] > 0.1 and f5a["overshoot at the step"] == 0
+           and f5b["initial overshoot"] < 0 < f5b["overshoot at the step"]
+           < 0.5 * f5a["initial overshoot"])
+
+# %% [markdown]
+# In sum, of the features the thesis reads off its figures, the swing of the position estimate
+# and the disturbance estimate's large first overshoot are in our run; the gap after the step and
+# the small overshoot at the step appear only when the fault estimate starts at 1; the dip of
+# $x_2$ and the overshoot of $\hat\Theta$ appear in neither run. Where a feature needs the fault
+# estimate near 1 at the step, the thesis's run presumably had it there; ours, with the printed
+# gains, does not get there from either start.
+#
 # **The SDP's design in simulation.** Replacing the printed $L$ by the SDP's $L$ (the printed
 # $P$ only enters the loop through $C = E^\top P$, which the certified $P$ shares) does not make
 # the run better: the fault estimate at 80 s is further off. A certificate guarantees convergence
@@ -247,22 +366,34 @@ claims.add("disturbance observed accurately", "Fig. 4.5", "accurate",
 # $|\Theta u| \le$ the value above during the initial kick — the guard's gain $\pi/(2\tau) =
 # 157$ at $e_2=0$ makes $|u(0)|$ about 150 — so neither is covered by the theory in its
 # transient; the printed design only works in practice.
+#
+# Neither expectation was the thesis's: the certified gain is the book's repair, so what it
+# was meant to deliver — a fault estimate at least as good as the printed gain's, and runs
+# inside the certificate's bound — is recorded as the book's own targets, apart from the
+# claims, and both are missed.
 
 # %%
 sdp_run = table["FTC (SDP L)"]
-print(f"|θ̂ − 1.2| at 80 s: printed L {S['|θ̂−Θ| at 80 s']:.3f}, "
-      f"SDP L {sdp_run['|θ̂−Θ| at 80 s']:.3f}")
-assert sdp_run["|θ̂−Θ| at 80 s"] > S["|θ̂−Θ| at 80 s"]
 peak = max(float(np.abs(v.theta * v.u).max()) for v in runs.values())
-print(f"peak |Θu| over the runs: {peak:.0f} (certified bound {du_max:.2f})")
-assert peak > du_max
+claims.target("the certified L estimates Θ at least as well as the printed L",
+              "book's repaired design (Sec. 3)", f"|θ̂ − 1.2| at 80 s: "
+              f"{sdp_run['|θ̂−Θ| at 80 s']:.3f} with it, {S['|θ̂−Θ| at 80 s']:.3f} printed",
+              "not met", evidence=sdp_run["|θ̂−Θ| at 80 s"] > S["|θ̂−Θ| at 80 s"])
+claims.target("the certificate covers the simulated runs", "book's repaired design (Sec. 3)",
+              f"peak |Θu| = {peak:.0f} against the certified |Θu| ≤ {du_max:.2f}",
+              "not met (initial kick)", evidence=peak > du_max)
 
 # %% [markdown]
 # ## 5. Ablations and what the observers are for
 #
-# Without the disturbance observer the fault estimate absorbs the disturbance and goes wrong
-# (third row of the table); without the compensation $u = u^*$ the tracking degrades after the
-# fault.
+# Three sentences of the thesis are claims about what each part of the design does, and the
+# ablations test them. Feeding the observer the disturbance estimate is meant, by p. 67 and
+# (4.21), to keep the uncertainties out of the fault estimate: without the disturbance observer
+# the fault estimate absorbs the disturbance and goes wrong (third row of the table), but with it
+# an error remains, the observer's own coupling described next. The input is
+# divided by the estimate (4.24)–(4.25) to keep the loop's performance under the fault: without
+# the compensation $u = u^*$ the tracking degrades after the fault. And the update law (4.20)
+# is to estimate the fault asymptotically once (4.22) holds (p. 69).
 # There is a subtler coupling: with a *constant* fault and no disturbance at all, the
 # disturbance observer mistakes the fault for a slow disturbance, since both enter through $E$
 # and $A_o$'s modes are at $\pm0.1j$. The fault estimate then converges only at the pace of the
@@ -272,9 +403,21 @@ assert peak > du_max
 quiet = study.constant_fault(ex, theta=1.2, t=40.0)
 show_table(quiet, index="constant fault 1.2, no disturbance", fmt=".4f")
 err_do, err_nodo = (quiet[k]["|θ̂ − 1.2| at 40 s"] for k in ("with DO", "without DO"))
-assert err_nodo < 1e-3 < 0.1 < err_do
-assert table["no disturbance observer"]["|θ̂−Θ| at 80 s"] > 5 * S["|θ̂−Θ| at 80 s"]
-assert table["no fault compensation"]["track 70–80 s"] > 10 * S["track 70–80 s"]
+no_do, no_comp = table["no disturbance observer"], table["no fault compensation"]
+claims.add("with v = Δ̂d the fault estimate is not affected by the disturbance", "p. 67, eq. 4.21",
+           "stated", f"|θ̂ − Θ| at 40 s / 80 s: {S['|θ̂−Θ| at 40 s']:.3f} / "
+           f"{S['|θ̂−Θ| at 80 s']:.3f} with the DO, {no_do['|θ̂−Θ| at 40 s']:.3f} / "
+           f"{no_do['|θ̂−Θ| at 80 s']:.3f} without", "reduced, not removed",
+           evidence=all(no_do[k] > 4 * S[k] for k in ("|θ̂−Θ| at 40 s", "|θ̂−Θ| at 80 s"))
+           and S["|θ̂−Θ| at 40 s"] > 0.1)
+claims.add("u = Θ̂⁻¹u* keeps the tracking after the fault", "eqs. 4.24–4.25", "stated",
+           f"max |x1 − r| over 70–80 s: {S['track 70–80 s']:.1e} m with, "
+           f"{no_comp['track 70–80 s']:.1e} m without", "holds",
+           evidence=no_comp["track 70–80 s"] > 10 * S["track 70–80 s"])
+claims.add("the update law (4.20) estimates a constant Θ asymptotically", "pp. 68–69",
+           "asymptotic", f"Θ = 1.2, no disturbance: |θ̂ − 1.2| at 40 s = {err_nodo:.1e} without "
+           f"the DO, {err_do:.3f} with it (its slow mode {eig_do[-1]:.3f})",
+           "holds; the DO slows it", evidence=err_nodo < 1e-3 < 0.1 < err_do)
 
 # %% [markdown]
 # **Chattering.** In continuous time the control is continuous, so there is nothing to chatter;
@@ -286,7 +429,9 @@ assert table["no fault compensation"]["track 70–80 s"] > 10 * S["track 70–80
 # stability altogether, while with the observer it still tracks. Even with the observer, the
 # sampled input varies some 40 times more than the continuous one. Sampling also changes the
 # fault estimate's transient (last column against 0.20 in continuous time): the first samples
-# hold the guard's large initial input, which the adaptive law integrates.
+# hold the guard's large initial input, which the adaptive law integrates. The row below puts
+# the three effects of the observer side by side: less variation at 100 Hz, far less at 50 Hz,
+# and at 50 Hz the difference between a loop that tracks and one that is lost.
 
 # %%
 chat = study.chattering(ex, sample_times=(0.01, 0.02))
@@ -294,45 +439,92 @@ show_table(list(chat.values()))
 tv_cont = (S["TV(u) 20–40 s"], S["TV(u) 60–80 s"])
 print(f"continuous-time TV for comparison: {tv_cont[0]:.3g}, {tv_cont[1]:.3g}")
 with_50, without_50 = chat[(0.02, "with DO")], chat[(0.02, "without DO")]
-assert without_50["max |x1 − r| 70–80 s"] > 1.0 > 1e-3 > with_50["max |x1 − r| 70–80 s"]
 assert chat[(0.01, "with DO")]["TV(u) 60–80 s"] > 10 * tv_cont[1]
 tv_with, tv_without = with_50["TV(u) 60–80 s"], without_50["TV(u) 60–80 s"]
+ratio_100 = chat[(0.01, "without DO")]["TV(u) 60–80 s"] / chat[(0.01, "with DO")]["TV(u) 60–80 s"]
+late_with, late_without = (r["max |x1 − r| 70–80 s"] for r in (with_50, without_50))
 claims.add("the disturbance observer reduces chattering", "Sec. 4.4", "qualitative",
-           f"at 50 Hz TV(u) over 60–80 s: {tv_with:.3g} with, {tv_without:.3g} without",
-           "holds", evidence=tv_without > 10 * tv_with)
+           f"TV(u) over 60–80 s ×{ratio_100:.1f} without it at 100 Hz; at 50 Hz {tv_with:.3g} "
+           f"with, {tv_without:.3g} without, and late |x1 − r| {late_with:.1e} against "
+           f"{late_without:.2g} m (the loop is lost)", "holds",
+           evidence=tv_without > 10 * tv_with and ratio_100 > 1
+           and late_without > 1.0 > 1e-3 > late_with)
 
 # %% [markdown]
 # ## 6. Settling times: Polyakov's bound against the simulation
 #
 # In the nominal loop (no disturbance, no fault, exact estimates) $\dot s = -\mu(\dots)$ exactly;
 # we compare the time at which $|s|$ first drops below $10^{-6}$ with the bound, and the time at
-# which $|e_1| < 10^{-3}$ with the reaching bound plus the sliding time from $|e_1| = 1$.
+# which $|e_1| < 10^{-3}$ with the reaching bound plus the sliding time from $|e_1| = 1$. The same
+# run then serves to examine the thesis's reading of its Lyapunov function (4.11)–(4.12).
 
 # %%
 bound_e = T_reach + tsm.sliding_time(1.0)
-settling = study.settling_times(study.nominal_run(ex))
+nominal = study.nominal_run(ex)
+settling = study.settling_times(nominal)
 show_table({f"step at {a:.0f} s": [t_s, T_reach, t_e, bound_e]
             for a, (t_s, t_e) in settling.items()},
            ["|s| < 1e-6 after (s)", "reaching bound (s)", "|e1| < 1e-3 after (s)",
             "reaching + sliding bound (s)"],
            index="reference step", fmt=".3f")
-assert all(t_s <= T_reach and t_e <= bound_e for t_s, t_e in settling.values())
 t_s0, t_e0 = settling[0.0]
 claims.add("fixed-time convergence (Lemma 1)", "Sec. 4.2", "T bounded, not evaluated",
            f"reaching ≤ {T_reach:.2f} s (sim. {t_s0:.2f} s); to |e1|<1e-3 ≤ {bound_e:.1f} s "
-           f"(sim. {t_e0:.1f} s)", "holds (nominal)")
+           f"(sim. {t_e0:.1f} s)", "holds (nominal)",
+           evidence=all(t_s <= T_reach and t_e <= bound_e for t_s, t_e in settling.values()))
 
 # %% [markdown]
 # Both bounds hold after each step. The reaching bound is loose, since it holds from any
 # initial $s$, however large, while this loop starts from $|s_0| = 1.2$; most of the time to
 # settle is spent sliding, where $e_1$ decays along $s = 0$.
+#
+# **"$\dot V = 0$ only when $e = 0$".** Under (4.12) the thesis concludes from the form of the
+# manifold that $\dot V$ vanishes only at $e = 0$. Its own (4.12) says otherwise:
+# $\dot V = -\mu(\beta_1 s^{\xi_1+1} + \beta_2 s^{\xi_2+1})$ is zero wherever $s = 0$ — the
+# whole manifold, a curve through the origin whose other points all have $e_1 \ne 0$ — and,
+# through the guard, wherever $\mu = 0$, i.e. on the line $e_2 = 0$ where $\mu = \sin 0$.
+# We compute
+# $\dot V = s\dot s$ from the loop, not from (4.12): the chain rule through (4.5) with the plant
+# and the law (4.10) (`FixedTimeTSM.lyapunov_rate`), at the point of $s = 0$ with $e_1 = 1$, at
+# $(e_1, e_2) = (1, 0)$ where $s = 1.2$, at an ordinary point, and along the nominal run's
+# first sliding phase. The table gives, per point, the errors, $s$, $\dot V$ and $\dot e_2$; the
+# row adds the largest $|\dot V|$ over the samples of the run that slide ($|s| < 10^{-6}$) while
+# $|e_1|$ is still above 1 cm.
+
+# %%
+e2_on = float(tsm.manifold_velocity(1.0))
+vdot = study.lyapunov_at(ex, {"on s = 0": (1.0, e2_on), "on e2 = 0": (1.0, 0.0),
+                              "ordinary": (1.0, 0.3)})
+show_table(vdot, index="point", fmt=".4g")
+v_on, v_e2, v_gen = (v["dV/dt"] for v in vdot.values())
+slide = study.sliding_rate(ex, nominal, t1=ex.t_switch)
+claims.add("V̇ = 0 only when e = 0", "below eq. 4.12, p. 65", "stated",
+           f"V̇ = {v_on:.1e} at (1, {e2_on:.4f}) on s = 0, {v_e2:g} at (1, 0) where s = "
+           f"{vdot['on e2 = 0']['s']:.1f}, {v_gen:.1f} at (1, 0.3); in the nominal run |V̇| ≤ "
+           f"{slide['max |dV/dt|']:.0e} over {slide['sliding time (s)']:.1f} s of sliding with "
+           f"|e1| up to {slide['max |e1|']:.2f}", "does not hold: V̇ = 0 on all of s = 0",
+           evidence=abs(v_on) < 1e-12 and v_e2 == 0 and v_gen < -1
+           and slide["max |dV/dt|"] < 1e-8 and slide["max |e1|"] > 0.5)
+
+# %% [markdown]
+# $V$ therefore shows only that $s$ reaches zero — the reaching bound above — and (4.12)'s final
+# "$< 0$" should read "$\le 0$". That $e$ then goes to zero is a second argument, the motion
+# on $s = 0$ whose time is the sliding integral of Section 1; the conclusion survives, the proof
+# needs that step. (The zero on $e_2 = 0$ is harmless: there $\dot e_2$, the last column of the
+# table, is far from zero, so the state crosses the line at once.)
 
 # %% [markdown]
 # ## Claims checked
+#
+# The first table holds the thesis's claims, each with its computed value and the verdict that
+# the value supports (the chapter fails if one does not). The second holds what the book set
+# itself: that every certificate survives an independent numpy check, and what the certified
+# observer gain of Section 3 was expected to deliver in the loop. The chapter states how many
+# rows of each it produces, so a row lost to a skipped branch is an error, not a shorter table.
 
 # %%
+claims.expect(22, 3)
 claims.show()
-assert len(claims) >= 12
 
 # %% [markdown]
 # ## What this chapter adds to the source
@@ -346,3 +538,10 @@ assert len(claims) >= 12
 # - The example reproduced in continuous time, with ablations, a sampled-data chattering
 #   measurement, and the finding that the disturbance observer and the fault observer compete
 #   for a constant fault.
+# - The thesis's descriptions of Figs. 4.2–4.5 read off the runs (under two initial fault
+#   estimates): the swing of the $x_1$ estimate holds, the dip of $x_2$ and the overshoot of
+#   $\hat\Theta$ at 40 s are not reproduced (the guard acts for well under a microsecond), and
+#   the disturbance estimate's two overshoots each appear, in different runs.
+# - "$\dot V = 0$ only when $e = 0$" refuted by computation: $\dot V$ vanishes on the whole
+#   sliding manifold (and on $e_2 = 0$, through the guard), so the convergence of $e$ rests on the
+#   sliding phase, not on $V$.

@@ -165,7 +165,9 @@ claims.add("convergence time t = −(1/β) e1(0)^(1−q/p)/(1−q/p)", "eq. 5.14
            f"{t_sim_gt[-1]:.0f} s); for γ = 9/11 the time is {t_exact_lt:.2f} s = −(5.14)",
            "sign slip", evidence=np.isclose(t_print_lt, -t_exact_lt))
 claims.add("finite-time convergence needs q/p > 1", "Proposition 1", "q/p > 1",
-           "needs q/p < 1; for q/p ≥ 1 convergence is asymptotic", "does not hold (reversed)",
+           f"needs q/p < 1: from e1(0) = 1 the time is {t_exact_lt:.2f} s for 9/11, infinite "
+           f"for 11/9 (each decade slower: {', '.join(f'{t:.1f}' for t in t_sim_gt)} s)",
+           "does not hold (reversed)",
            evidence=np.isfinite(t_exact_lt) and np.isinf(time_to_reach(1.0, 2.0, g_gt)))
 e1_end = np.abs(on.e1[-1]).max()
 claims.add("errors converge to zero in finite time", "Lemma 2", "finite time",
@@ -200,6 +202,108 @@ fig = figures.figures_5_4_to_5_7(base)
 # error of about 5 cm: the bias in $d$ is not something the TSM law, designed for the exact
 # model, can remove.
 #
+# ### The simulated robot against Table 5.1 and the figures
+#
+# How far is this robot from the thesis's? The scan keeps each figure's axes, limits and ticks,
+# but not its curves, so a figure bounds a quantity rather than tracing it: the top of fig.
+# 5.6's axis, 0.2 m/s, bounds the x speed; the bottom of fig. 5.4's, −1 m with ticks of 0.2 m,
+# says that the x error starts below −0.8 m. We use every reading in its weakest sense. Table
+# 5.1 gives the drive motor's operating points. What each source can fix:
+#
+# - **The motor.** A linear DC motor (armature resistance, one constant for torque and back-EMF,
+#   constant friction) has three parameters; Table 5.1 gives five operating numbers, fitted by
+#   least squares. Through the maker's gear and wheel, its rated point is a rim speed.
+# - **The embedded velocity loop.** Nothing: the control (5.17) cancels $f$ and $g$, so $T_v$
+#   drops out of every trajectory (checked below to round-off).
+# - **The loop's speed.** The reaching gains $\alpha_1, \alpha_2$, not in the thesis, set how
+#   quickly the robot leaves rest and so its peak speed. We fit one common scale of both to the
+#   peaks of figs 5.6–5.7 — one, because the thesis runs the same law (5.46) on both axes.
+# - **The disturbance.** Nothing: the steady error it leaves is not legible on figs 5.4–5.5.
+#
+# Whatever the model, the figures' own start and speed also bound $J$. If the speed stays below
+# $v_{\max}$ and the position is the sum of the sampled speeds, as in (5.1), then
+# $|e_{1,k}| \ge |e_{1,0}| - v_{\max}hk$ until the target is reached, and
+#
+# $$J \;\ge\; \sum_{k} \max\big(0,\ |e_{1,0}| - v_{\max}hk\big)^2$$
+#
+# per axis, over every sample for (5.47) or over every tenth for the $\zeta$-sum of (5.30). The
+# table sets the thesis's readings beside the default loop and the loop with fitted gains, both
+# without re-planning:
+
+# %%
+from ftcbook.replanning import calibration
+
+cal = calibration.calibrate(robot, tsm, problem)
+show_table(calibration.calibration_rows(cal, robot, tsm),
+           ["quantity", "thesis", "default loop (used)", "fitted loop"])
+d, f, rd, motor = cal.default, cal.fitted, calibration.FIGURE_READINGS, cal.motor
+v_top = (rd["vx_peak"].value, rd["vy_peak"].value)
+ratio_y_x, worst, gap_t = cal.peak_ratios(), motor.worst(), cal.time_constant_gap
+J_def, J_fit, j_top = d["J_inner"].sum(), f["J_inner"].sum(), rd["J_top"].value
+assert np.isclose(J_def, problem.cost(zero_dr), rtol=1e-12) and J_fit > 2 * J_def
+assert 0.15 < cal.reaching.scale < 0.2 and 1.5 < cal.reaching.ratio[0] < 2
+assert 0.45 < cal.reaching.ratio[1] < 0.6 and 0.15 < cal.bound_outer / j_top < 0.25
+assert 0.02 < 1 - calibration.rim_speed(motor.predicted["rated_rpm"]) / RIM_SPEED_LIMIT < 0.05
+
+# %% [markdown]
+# The fitted gains, about a sixth of ours, still cannot meet both peaks: the one scale that
+# slows x to within a factor of two of fig. 5.6 already holds y to half of fig. 5.7. With one
+# law on both axes, the axis that starts nearer the target (y, 0.6 m against 1 m) peaks lower;
+# the thesis's y peaks at twice x (it puts its x–y differences down to wear and sensor ageing,
+# p. 100). And a loop this slow leaves more error for longer: $J$ per inner sample more than
+# doubles, away from fig. 5.12, whose axis stops at 20 m². The floor shows that no model can do
+# better: with the figures' own start and speed, $J$ summed over every sample (5.47) cannot come
+# under 20 m² (our default loop comes under the floor only by running faster than the figures
+# allow); summed over the outer samples $\zeta$, as (5.30) is written, the floor is a fifth of
+# the axis and everything fits. So the figures agree with one another only if fig. 5.12
+# accumulates $J$ at the outer rate; we keep (5.47), which the case study prints, and give both.
+#
+# Fig. 5.8 is the second conflict: with $\alpha = 2$, $\gamma = 11/9$ (5.46), an error starting
+# below −0.8 m and a speed within fig. 5.6 put $s_x(0)$ below the axis's −1.2. Table 5.1, on
+# the other hand, holds together: one linear motor meets its five numbers to a few per cent, the
+# largest miss being the rated speed.
+#
+# **The robot the chapter uses** is the default one ($\alpha_1 = \alpha_2 = 0.05$, $T_v =
+# 0.1$ s, the rim speed from the printed rated speed): the fitted gains trade a closer x peak
+# for a worse y peak and a $J$ further from fig. 5.12, the floor shows that the figures cannot
+# all be met, and the motor fit moves the rim speed by 3 %, the size of the table's own
+# residuals. The calibration is reported here, not used.
+
+# %%
+dp, fp = d["peak_speed"], f["peak_speed"]
+claims.add("peak speeds about 0.2 m/s in x and 0.4 m/s in y", "figs 5.6–5.7 (axis tops)",
+           f"≤ {v_top[0]:g}, ≤ {v_top[1]:g}", f"{dp[0]:.2f}, {dp[1]:.2f} (default); {fp[0]:.2f}, "
+           f"{fp[1]:.2f} with the reaching gains fitted to them", "not reproduced",
+           evidence=dp[0] > v_top[0] and min(abs(np.log(cal.reaching.ratio))) > np.log(1.5))
+claims.add("y peaks higher than x although it starts nearer the target", "figs 5.4–5.7",
+           f"v_y/v_x ≈ {v_top[1] / v_top[0]:g}", f"{ratio_y_x['default']:.2f} (default), "
+           f"{ratio_y_x['fitted']:.2f} (fitted): one law on both axes gives the nearer axis the "
+           "lower peak", "not reproducible with the same law on both axes",
+           evidence=max(ratio_y_x.values()) < 1)
+claims.add("s_x starts above the axis's −1.2 with α = 2, γ = 11/9", "fig. 5.8, eq. 5.46",
+           f"≥ {rd['sx_low'].value:g}", f"s_x(0) = {d['s0'][0]:.2f} (ours); figs 5.4 and 5.6 "
+           f"allow at most {cal.s0_bound:.2f}", "inconsistent with (5.46) and fig. 5.4",
+           evidence=cal.s0_bound < rd["sx_low"].value)
+claims.add("J without re-planning stays under fig. 5.12's 20 m²", "fig. 5.12 (axis top)",
+           f"≤ {j_top:g} m²", f"per sample (5.47): {J_def:.1f} (default), {J_fit:.1f} (fitted), "
+           f"figs 5.4–5.7 force ≥ {cal.bound_inner:.1f} for any model; per outer sample "
+           f"(5.30): {d['J_outer'].sum():.1f}, floor {cal.bound_outer:.1f}",
+           "inconsistent with figs 5.4–5.7 under (5.47); consistent if J sums outer samples",
+           evidence=cal.bound_inner > j_top and max(cal.bound_outer, d["J_outer"].sum()) < j_top)
+
+# %%
+claims.add("GR 42x25: 3600 rpm at 3.8 N·cm and 0.9 A; 20 N·cm at 4 A; 4200 rpm at no load",
+           "Table 5.1", "as printed", f"one linear DC motor (R = {motor.resistance:.2f} Ω, "
+           f"k = {1e3 * motor.constant:.1f} mN·m/A, friction {1e3 * motor.friction:.1f} mN·m) "
+           f"meets all five within {abs(worst[1]):.1%}; worst the rated speed, "
+           f"{motor.predicted['rated_rpm']:.0f} rpm", "consistent to a few %",
+           evidence=abs(worst[1]) < 0.05 and worst[0] == "rated_rpm")
+claims.add("Robotino's embedded PI loop turns the velocity set-points into torques",
+           "Sec. 5.3, fig. 5.3", "no time constant given", f"(5.17) cancels f and g: T_v from "
+           f"0.05 to 0.2 s moves the trajectories by {gap_t:.0e}",
+           "T_v not identifiable from the figures", evidence=gap_t < 1e-9)
+
+# %% [markdown]
 # ## 5. The outer loop
 #
 # **What is being optimised.** The controller now tracks $r_k = r^*_k + \Delta r_\zeta$ (5.25):
@@ -214,8 +318,9 @@ fig = figures.figures_5_4_to_5_7(base)
 # with $\varphi = \beta\,\mathrm{sig}(\varepsilon_1)^\gamma - \beta\,\mathrm{sig}(\varepsilon_1 +
 # h\varepsilon_2)^\gamma - \alpha_1\mathrm{sig}(s)^a - \alpha_2\mathrm{sig}(s)^b$ — the same as
 # (5.29), and free of $r^*$. The cost is $J = \sum_{k=0}^{N} e_{1,k}^\mathsf{T}e_{1,k}$ on the
-# original error (5.30; the case study writes it per sample, eq. 5.47, which is what fig. 5.12
-# accumulates, so that is the $J$ used throughout). The decision is the 30 held offsets per axis.
+# original error (5.30 sums it over the outer samples $\zeta$; the case study writes it per
+# sample, eq. 5.47, and that is the $J$ used throughout — though fig. 5.12's scale fits the
+# outer sum, Sec. 4). The decision is the 30 held offsets per axis.
 #
 # **Costates.** Write $P = \partial\varphi/\partial\varepsilon_1$ and $-Q =
 # \partial\varphi/\partial\varepsilon_2$. The backward recursion (5.35),
@@ -249,15 +354,18 @@ res_printed, res_fixed = study.rearrangement_residuals(tsm, *rng.uniform(-1, 1, 
 print(f"costate gradient vs central differences (5 entries): relative gap {fd_gap:.1e}")
 print(f"at Δr = 0: correlation of the printed ∂H/∂Δr (5.36) with the exact ∂J/∂Δr: {corr:+.3f}")
 print(f"(5.37) at the first outer step asks for Δr_0 = {first_printed.round(1)} m")
-print(f"(5.38) with A as printed (1/h − P): residual {res_printed:.2e}; with A = 1/h + P: "
-      f"{res_fixed:.1e}")
+print(f"(5.38) residual, A as printed (1/h − P): {res_printed:.2e}; 1/h + P: {res_fixed:.1e}")
 claims.add("A = 1/h − βγε1^(γ−1) + βγ(ε1+hε2)^(γ−1) + (…)βγε1^(γ−1)", "eq. 5.39", "as printed",
            "A = 1/h + P: the three terms after 1/h have the wrong sign (residual "
            f"{res_printed:.0e} vs {res_fixed:.0e})", "sign slip",
            evidence=res_fixed < 1e-9 and res_printed > 0.1)
+rk = study.equilibrium_ranks(*study.proof_coefficients(problem))
 claims.add("the proof refers to the system (5.44) for its equilibrium", "eqs. 5.41–5.42",
-           "(5.44)", "the costate relations are (5.38); (5.44) is derived afterwards from them",
-           "index slip")
+           "(5.44)", f"at λ_ζ = λ_ζ+1, (5.38) gives (5.42): rank {rk['5.38']}, "
+           f"{rk['5.38 with 5.42']} stacked with it; (5.44) gives a line: rank {rk['5.44']}, "
+           f"{rk['5.44 with 5.42']} stacked", "index slip: (5.38) is meant",
+           evidence=rk["5.38"] == rk["5.42"] == rk["5.38 with 5.42"] == 2
+           and rk["5.44"] < rk["5.44 with 5.42"])
 claims.add("stationarity ∂H_ζ/∂Δr_ζ = 2ε1 + 2Δr − λ2/h = 0", "eq. 5.36", "optimality condition",
            f"misses Δr's terms in H_(ζ−1), H_(ζ−2) and in its period; correlation with the exact "
            f"gradient {corr:+.2f}", "incomplete; corrected",
@@ -269,7 +377,11 @@ claims.add("stationarity ∂H_ζ/∂Δr_ζ = 2ε1 + 2Δr − λ2/h = 0", "eq. 5.
 # is uncorrelated with it, and its solution (5.37) asks for opening offsets of tens of metres
 # (printed above), because $\lambda_2/(2h)$ with $h = 0.03$ s dwarfs everything else. The sign
 # slip in (5.39) does not change the printed algorithm (it only enters the stability argument),
-# but it invalidates the "$A=0$" case analysis built on it.
+# but it invalidates the "$A=0$" case analysis built on it. The proof's next step has a
+# reference slip: it sets $\lambda_\zeta = \lambda_{\zeta+1}$ (5.41) in "the system (5.44)"
+# to get (5.42), but (5.44) is only written afterwards, and it is (5.38) whose fixed points are
+# exactly (5.42); the fixed points of (5.44) form a line, $\lambda_2 = h\lambda_1$, that (5.42)
+# does not contain. Written as linear conditions on $\lambda$, the ranks above say just that.
 #
 # **Solving forward and backward together.** The thesis does not say how the forward states and
 # the backward costates, which depend on each other, are computed. The natural scheme is a
@@ -296,7 +408,9 @@ J_none, J_sweep, J_rh, J_nlp = (main[k]["cost"] for k in ("none", "sweep", "rece
 for rel, run in main["thesis_update"].items():
     print(f"printed update, relaxation {rel}: {run['message']}")
 claims.add("the update Δr = −ε1 + λ2/(2h) optimises J", "eq. 5.37, Thm 5.2.1", "optimises",
-           "every sweep with it diverges (full step, 10 %, 1 %)", "does not hold",
+           "every sweep with it diverges: " + ", ".join(
+               f"relaxation {rel} at iteration {run['iterations']}"
+               for rel, run in main["thesis_update"].items()), "does not hold",
            evidence=not any(run["converged"] for run in main["thesis_update"].values()))
 fig = figures.sweep_histories(main)
 
@@ -402,6 +516,41 @@ claims.add("x tracks r* under disturbance with re-planning", "Theorem 5.2.1", "x
 # the sinusoidal part of the disturbance cannot be cancelled by a set-point that only changes
 # every 0.3 s.
 #
+# Against the figures' axes, two of the runs' features can be checked: the overshoot (fig. 5.10
+# stops at zero, fig. 5.11 at 0.2 m) and the steady error in y that fig. 5.11's inset shows
+# between samples 230 and 250 (−2 to 6 mm). Of our runs the speed-limited optimum is the fairer
+# match, since the thesis's robot was bound by its motors too.
+
+# %%
+q = calibration.runs_features({"original": (base.e1, base.x2), "optimal": (opt.e1, opt.e2),
+                               "online": (rh.e1, rh.e2),
+                               "speed-limited": (capped.e1, capped.e2)}, problem.period)
+over = {k: v["overshoot"] for k, v in q.items()}
+top_x, top_y = rd["ex_replanned_top"], rd["ey_replanned_top"]
+lo, hi = rd["ey_inset_low"].value, rd["ey_inset_high"].value
+inset = {k: (v["window_low"][1], v["window_high"][1]) for k, v in q.items()}
+inside = {k: lo <= a and b <= hi for k, (a, b) in inset.items()}
+claims.add("with re-planning the error reaches zero without overshoot", "figs 5.10–5.11 (axis "
+           "tops)", f"e_x ≤ {top_x.value:g}, e_y ≤ {top_y.value:g} m", "largest e_x, e_y: " +
+           "; ".join(f"{k} {over[k][0]:.3f}, {over[k][1]:.3f}" for k in
+                     ("optimal", "online", "speed-limited")) + " m",
+           "not reproduced by the optimum of (5.47); the speed-limited one nearly",
+           evidence=over["optimal"][0] > top_x.value + top_x.tick and over["optimal"][1] >
+           top_y.value and np.all(over["speed-limited"] < 0.25 * over["optimal"]))
+claims.add("with re-planning e_y stays within −2…6 mm at samples 230–250", "fig. 5.11 (inset)",
+           f"{1e3 * lo:g} to {1e3 * hi:g} mm", "; ".join(
+               f"{k} {1e3 * a:.1f} to {1e3 * b:.1f} ({'inside' if inside[k] else 'outside'})"
+               for k, (a, b) in inset.items()) + " mm", "holds for the optimum",
+           evidence=inside["optimal"] and not inside["original"])
+assert inside["speed-limited"] and base.e1[:, 0].min() < rd["ex_replanned_bottom"].value
+
+# %% [markdown]
+# The optimum of (5.47) overshoots where the thesis's figures leave no room for it; the
+# speed-limited optimum, the one the robot could follow, overshoots far less, and both optima
+# hold the inset's millimetres. Fig. 5.10's axis, whose bottom is
+# −0.5 m, cannot show the start at −1 m of fig. 5.4: it is either a zoom, which would hide an
+# overshoot as well as the start, or another run.
+#
 # ## 7. The comparison, and what the optimum asks of the robot
 #
 # $J$ (5.30) weighs only the position error. Nothing stops the optimum from asking for a very
@@ -417,21 +566,24 @@ show_table(study.comparison_rows(main, timing, peak))
 m, tmain = timing["machine"], timing["seconds_per_outer_step"]["main"]
 print(f"times measured in the pipeline's run on {m['cpu_count']} shared cores ({m['machine']}), "
       f"BLAS threads {timing['blas_threads']}; amortised = solve time / 30 outer steps")
-assert main["receding_compiled"]["same_as_numpy"]
+assert main["receding_compiled"]["cost_rel_diff_to_numpy"] < 1e-4  # same loop, other BFGS
 assert J_nlp <= min(J_sweep, J_rh, J_none) * (1 + 1e-9) and lim["cost"] < J_none
 gain_free, gain_lim = 1 - J_nlp / J_none, 1 - lim["cost"] / J_none
 print(f"J lowered by {100 * gain_free:.0f} % without a speed limit, by {100 * gain_lim:.0f} % "
       "with the robot's")
 assert gain_lim < 0.5 * gain_free and peak["optimal"] > 5 * RIM_SPEED_LIMIT
 gap_rh, t_online = main["receding"]["gap_to_nlp_percent"], tmain["receding_compiled"]
-claims.add("outer step ≤ 1 ms (issue's target)", "benchmark", "—",
-           f"online loop {1e3 * t_online:.2f} ms median per outer step compiled, "
-           f"{1e3 * tmain['receding']:.0f} ms in numpy", "met" if t_online <= 1e-3 else "not met")
+met_1ms, met_5 = t_online <= 1e-3, gap_rh <= 5
+claims.target("outer step ≤ 1 ms", "issue's benchmark target",
+              f"online loop {1e3 * t_online:.2f} ms median per outer step compiled, "
+              f"{1e3 * tmain['receding']:.0f} ms in numpy", "met" if met_1ms else "not met",
+              evidence=met_1ms == (t_online <= 1e-3))
 gap_4 = data["cases"]["size_4"]["receding"]["gap_to_nlp_percent"]
-claims.add("J within 5 % of the NLP optimum (issue's target)", "benchmark", "—",
-           f"sweep {main['sweep']['gap_to_nlp_percent']:.0e} %, online {gap_rh:.2f} % (nominal "
-           f"disturbance; {gap_4:.1f} % at 4×)",
-           "met at nominal size" if gap_rh <= 5 else "not met (online)")
+claims.target("J within 5 % of the NLP optimum", "issue's benchmark target",
+              f"sweep {main['sweep']['gap_to_nlp_percent']:.0e} %, online {gap_rh:.2f} % "
+              f"(nominal disturbance; {gap_4:.1f} % at 4×)",
+              "met at nominal size" if met_5 else "not met (online)",
+              evidence=met_5 == (gap_rh <= 5))
 
 # %% [markdown]
 # **Benchmark.** On $J$ the Hamiltonian loop does well: the full-horizon sweep equals the optimum
@@ -494,8 +646,12 @@ claims.add("outer loop at one tenth of the inner rate (multi-rate, for the hardw
 # times the nominal size it exceeds the 5 % target. The printed update diverges in every case.
 #
 # ## Claims checked
+#
+# Twenty-three rows check what the thesis states or shows, from its equations to its figures'
+# axes; the two benchmark targets of Sec. 7, which the book set itself, follow apart.
 
 # %%
+claims.expect(23, 2)
 claims.show()
 
 # %% [markdown]
@@ -503,6 +659,10 @@ claims.show()
 #
 # - A documented simulated robot standing in for the Robotino, and the thesis's discrete TSM loop
 #   as a tested library controller with validated odd-ratio exponents and input gain.
+# - The simulated robot held against Table 5.1 and the figures' axes: a linear motor that meets
+#   the table to a few per cent, reaching gains fitted to the peak speeds, and a floor on $J$,
+#   valid for any model, showing that figs 5.4–5.7 and fig. 5.12 cannot describe one run if $J$
+#   sums every sample; the overshoot and steady error of figs 5.10–5.11 compared run by run.
 # - The convergence-time formula (5.14) corrected: its sign slip reverses the condition for
 #   finite time, and the robot's $\gamma = 11/9$ converges only asymptotically; the reaching
 #   law's chattering band and its region of contraction, which the thesis does not give.

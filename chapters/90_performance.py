@@ -179,8 +179,30 @@ assert {r["method"]: r for r in same}["exact governor"]["time / exact governor's
 # %%
 replanning = perf.replanning_rows(perf.load("re-planning outer loop"))
 show_table(replanning, fmt=perf.FORMATS["replanning"])
-best = min(r["receding, compiled ms"] for r in replanning)
-print(f"target <= 1 ms per outer step: {'met' if best <= 1 else 'not met'} (best {best:.2f} ms)")
+
+# %% [markdown]
+# That ratio sets a whole-horizon solve against one window, which is not like for like. The
+# benchmark `bench_replanning` is: it records every window the online loop poses (its current
+# error, disturbance estimate, warm start and pinned offset) and replays each one with our
+# compiled window solver (BFGS in C on CasADi-generated $J$ and $\nabla J$, one call) and with
+# IPOPT on the very same window problem, its solver built once per window length before any
+# timing (build time shown apart) in three configurations — limited-memory Hessian with $J$
+# interpreted (as the whole-horizon solve runs it), the same with $J$ jit-compiled to C, and the
+# exact Hessian — against the fastest of the three on each window. Both stop on the same
+# gradient tolerance, and their $J$ agree (where IPOPT lands on another stationary point of
+# these non-convex windows, the pipeline counts it). The floor is our own $J$ and gradient
+# evaluations, timed in a C loop: what the solve would cost if evaluating were all it did.
+
+# %%
+like = perf.replanning_like_for_like_rows(perf.load("re-planning like for like"))
+show_table(like, fmt=perf.FORMATS["replanning like for like"])
+worst_ms = max(r["ours ms (worst)"] for r in like)
+least = min(r["IPOPT / ours (median)"] for r in like)
+print(f"target <= 1 ms per outer step: {'met' if worst_ms <= 1 else 'not met'} (worst window "
+      f"{worst_ms:.2f} ms); target >= 3x IPOPT like for like: "
+      f"{'met' if least >= 3 else 'not met'} (median ratio {least:.0f}x at least, worst single "
+      f"window {min(r['IPOPT / ours (worst window)'] for r in like):.1f}x)")
+assert all(r["ours / floor (median)"] > 0 for r in like)
 
 # %% [markdown]
 # ## Building the book

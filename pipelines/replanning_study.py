@@ -87,8 +87,12 @@ def run_case(problem: ReplanningProblem, full: bool) -> tuple[dict, dict]:
     times["receding"] = float(np.median(rh.step_seconds))
     times["receding_max"] = float(np.max(rh.step_seconds))
     rc = receding_horizon(problem, window=WINDOW, compiled=True)
+    # The compiled windows stop on the same gradient test but with their own BFGS: on flat
+    # windows (J ~ 1e-3) it goes lower than scipy's L-BFGS-B, so the offsets differ by ~1e-4 and
+    # the closed loop's cost by ~1e-6 relative; the cost is what the two must agree on.
     res["receding_compiled"] = {"cost": rc.cost, "fallbacks": rc.fallbacks,
-                                "same_as_numpy": bool(np.allclose(rc.dr, rh.dr, atol=1e-6))}
+                                "cost_rel_diff_to_numpy": abs(rc.cost - rh.cost) / rh.cost,
+                                "max_offset_diff_to_numpy": float(np.abs(rc.dr - rh.dr).max())}
     times["receding_compiled"] = float(np.median(rc.step_seconds))
     times["receding_compiled_max"] = float(np.max(rc.step_seconds))
     nlp, t = timed(lambda: nlp_optimum(problem))

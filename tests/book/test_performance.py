@@ -120,3 +120,19 @@ def test_the_committed_artifacts_give_one_row_per_entry():
                                                      for s in rpi["sensors"].values())
     rp = perf.load("re-planning outer loop")
     assert len(perf.replanning_rows(rp)) == len(rp["seconds_per_outer_step"])
+
+
+def test_replanning_like_for_like_rows_take_the_fastest_ipopt():
+    stats = lambda med, worst=None: {"median": med, "max": 2 * med,  # noqa: E731
+                                     **({} if worst is None else {"worst": worst})}
+    bench = {"cases": {"main": {
+        "windows_solved": 29, "ours_seconds": stats(2e-4), "ipopt_seconds": stats(3e-2),
+        "ipopt_jit_seconds": stats(2e-2), "ipopt_exact_seconds": stats(1e-2),
+        "fastest_ipopt_over_ours": stats(50.0, worst=8.0), "ours_over_floor": stats(2.0),
+        "ipopt_build_seconds": {"ipopt n=20": 0.3, "ipopt_jit n=20": 4.0}}}}
+    (row,) = perf.replanning_like_for_like_rows(bench)
+    assert row["fastest IPOPT ms (median)"] == pytest.approx(10.0)
+    assert row["ours ms (median)"] == pytest.approx(0.2) and row["ours ms (worst)"] == \
+        pytest.approx(0.4)
+    assert row["IPOPT / ours (worst window)"] == 8.0 and row["IPOPT build s (max)"] == 4.0
+    assert set(perf.FORMATS["replanning like for like"]) <= set(row)

@@ -137,6 +137,15 @@ def test_quiet_threshold_and_rows():
                                   det["thresholds"])
 
 
+def test_batch_check_error_reads_either_key():
+    assert detection.batch_check_error({"batch_check_error_decade": 1e-12}) == 1e-12
+    assert detection.batch_check_error({"batch_check_max_error": 3.2e-13}) == 3.2e-13
+    both = {"batch_check_error_decade": 1e-12, "batch_check_max_error": 3.2e-13}
+    assert detection.batch_check_error(both) == 1e-12   # the current pipeline's key first
+    with pytest.raises(ValueError, match="no batch cross-check"):
+        detection.batch_check_error({"thresholds": [0.1]})
+
+
 def test_figures_keep_the_paper_numbers(setup):
     import matplotlib.pyplot as plt
 

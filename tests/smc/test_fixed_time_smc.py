@@ -94,3 +94,57 @@ def test_invalid_parameters_are_refused():
         polyakov_bound(1, 1, 0.5, 0.9, 1)
     with pytest.raises(ValueError, match="alpha must be a positive"):
         polyakov_bound(0, 1, 0.5, 1.5, 1)
+
+
+@given(st.floats(-3, 3).filter(lambda v: abs(v) > 1e-6))
+def test_manifold_velocity_puts_the_point_on_s_equal_zero(e1):
+    e2 = TSM.manifold_velocity(e1)
+    assert abs(TSM.manifold(e1, e2)) < 1e-12 * (1 + abs(e1) ** (23 / 11))
+    assert np.sign(e2) == -np.sign(e1)   # the manifold runs through the 2nd and 4th quadrants
+
+
+@given(st.floats(-2, 2), st.floats(-2, 2), st.floats(-2, 2), st.floats(0.5, 1.5),
+       st.floats(-1, 1), st.floats(-1, 1))
+def test_lyapunov_rate_is_the_closed_form_plus_the_disturbance_error(e1, e2, f, g, d, d_hat):
+    """s ds/dt = -mu s (b1 s^x1 + b2 s^x2) + s a2 g2 |e2|^(g2-1) (d - d_hat), from (4.10)."""
+    s = TSM.manifold(e1, e2)
+    extra = s * 10 * 1.4 * abs(e2) ** 0.4 * (d - d_hat)
+    closed = -TSM.guard(e2) * s * TSM.reaching(s) + extra
+    got = TSM.lyapunov_rate(e1, e2, f, g, 0.0, d, d_hat)
+    assert np.isclose(got, closed, rtol=1e-9, atol=1e-9 * (1 + abs(closed)))
+
+
+def test_lyapunov_rate_matches_v_along_a_trajectory():
+    """d(s^2/2)/dt by finite differences of an integrated closed loop (f = x1, g = 1.2, d = 0.3,
+    d_hat = 0.3): independent of the chain rule in lyapunov_rate."""
+    def rhs(_, y):
+        e1, e2 = y
+        return [e2, (1 + e1) + 1.2 * TSM.control(e1, e2, 1 + e1, 1.2, 0.0, 0.3) + 0.3]
+
+    t = np.linspace(0, 0.2, 401)
+    sol = solve_ivp(rhs, (0, 0.2), [0.8, 0.4], t_eval=t, rtol=1e-11, atol=1e-13)
+    e1, e2 = sol.y
+    V = 0.5 * TSM.manifold(e1, e2) ** 2
+    fd = np.gradient(V, t, edge_order=2)
+    rate = TSM.lyapunov_rate(e1, e2, 1 + e1, 1.2, 0.0, 0.3, 0.3)
+    assert np.all(rate < 0)
+    assert np.allclose(fd[2:-2], rate[2:-2], rtol=1e-4)
+
+
+def test_lyapunov_rate_vanishes_on_the_manifold_and_on_e2_zero():
+    e1 = np.array([-1.0, -0.3, 0.5, 2.0])
+    on = TSM.lyapunov_rate(e1, TSM.manifold_velocity(e1), 1.0, 1.3)
+    assert np.all(np.abs(on) < 1e-12)
+    off = TSM.lyapunov_rate(e1, 0.0, 1.0, 1.3)       # the guard: mu(0) = sin 0 = 0
+    assert np.all(off == 0.0) and np.all(TSM.manifold(e1, 0.0) != 0)
+    assert TSM.lyapunov_rate(1.0, 0.3, 2.0, 1.3) < -1
+
+
+@pytest.mark.parametrize("bad", ["e1", "e2", "d", "d_hat"])
+def test_lyapunov_rate_refuses_non_finite_input(bad):
+    args = {"e1": 0.1, "e2": 0.2, "f": 0.0, "g": 1.0, "xdd": 0.0, "d": 0.0, "d_hat": 0.0}
+    args[bad] = np.nan
+    with pytest.raises(ValueError, match=bad):
+        TSM.lyapunov_rate(**args)
+    with pytest.raises(ValueError, match="e1"):
+        TSM.manifold_velocity([0.0, np.inf])

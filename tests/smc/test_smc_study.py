@@ -1,10 +1,12 @@
 """The runs and measures of the fault-matrix chapter (ftcbook.smc.study), on values."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from ftcbook.smc import study
-from ftcbook.smc.fault_matrix import ExampleRun, ThesisExample
+from ftcbook.smc.fault_matrix import ExampleRun, ThesisExample, Variant, simulate_example
 
 EX = ThesisExample()
 
@@ -23,8 +25,54 @@ def synthetic_run():
     return ExampleRun(t, x, x.copy(), theta, theta_hat, d, d_hat, u, s, reference, 0)
 
 
-def test_printed_gains_are_refused_with_a_reason():
-    assert "xi1 = 13/7 must be below 1" in study.printed_gains_error(EX.tsm)
+def test_printed_gains_are_refused_slot_by_slot():
+    refused = study.printed_gains_errors(EX.tsm)
+    assert isinstance(refused["xi1"], ValueError) and isinstance(refused["xi2"], ValueError)
+    assert str(refused["xi1"]) == "xi1 = 13/7 must be below 1"
+    assert str(refused["xi2"]) == "xi2 = 11/15 must exceed 1"
+    # the example's TSM is the relabelled pair (beta1 = 11 with 11/15, beta2 = 0.7 with 13/7)
+    assert (EX.tsm.beta1, EX.tsm.xi1, EX.tsm.beta2, EX.tsm.xi2) == (11.0, (11, 15), 0.7, (13, 7))
+
+
+def test_lyapunov_at_the_three_kinds_of_point():
+    e2_on = float(EX.tsm.manifold_velocity(1.0))
+    out = study.lyapunov_at(EX, {"on": (1.0, e2_on), "axis": (1.0, 0.0), "other": (1.0, 0.3)})
+    assert abs(out["on"]["s"]) < 1e-12 and abs(out["on"]["dV/dt"]) < 1e-12
+    assert out["axis"]["s"] == pytest.approx(1.2) and out["axis"]["dV/dt"] == 0.0
+    # at e2 = 0 the equivalent control cancels f exactly and the guard's limit pi/(2 tau) is left:
+    # de2/dt = -(pi / (2 tau)) (b1 s^x1 + b2 s^x2) / (a2 g2) with s = 1.2
+    reach = 11 * 1.2 ** (11 / 15) + 0.7 * 1.2 ** (13 / 7)
+    assert out["axis"]["de2/dt"] == pytest.approx(-(np.pi / 0.02) * reach / 14, rel=1e-9)
+    s = out["other"]["s"]
+    assert out["other"]["dV/dt"] == pytest.approx(-s * (11 * s ** (11 / 15) + 0.7 * s ** (13 / 7)))
+    with pytest.raises(ValueError, match="e2 of 'bad'"):
+        study.lyapunov_at(EX, {"bad": (1.0, np.nan)})
+
+
+def test_sliding_rate_on_a_run_along_the_manifold():
+    t = np.round(np.linspace(0, 80, 8001), 2)
+    reference = np.where(t < 40, 1.0, 2.0)
+    e1 = 0.8 * np.exp(-t / 5)
+    e2 = EX.tsm.manifold_velocity(e1)
+    x = np.column_stack([reference + e1, e2])
+    s = EX.tsm.manifold(e1, e2)
+    run = ExampleRun(t, x, x.copy(), np.ones_like(t), np.ones_like(t), 0 * t, 0 * t, 0 * t, s,
+                     reference, 0)
+    out = study.sliding_rate(EX, run, t1=40.0)
+    n = np.count_nonzero(0.8 * np.exp(-t[t < 40] / 5) > 1e-2)     # t < 5 ln 80 = 21.9 s
+    assert out["sliding time (s)"] == pytest.approx(n * 0.01) and n == 2192
+    assert out["max |e1|"] == pytest.approx(0.8) and out["max |dV/dt|"] < 1e-20
+    with pytest.raises(ValueError, match="no sample"):
+        study.sliding_rate(EX, run, t1=40.0, e_tol=1.0)
+
+
+def test_start_run_only_changes_the_initial_fault_estimate():
+    short = dataclasses.replace(EX, t_final=1.0, t_switch=0.5)
+    run = study.start_run(short, 1.0)
+    ref = simulate_example(dataclasses.replace(short, theta_hat0=1.0), [Variant("x")],
+                           **study.CONTINUOUS)["x"]
+    assert run.theta_hat[0] == 1.0 and np.array_equal(run.theta_hat, ref.theta_hat)
+    assert np.array_equal(run.x, ref.x) and run.t[-1] == 1.0
 
 
 def test_run_summary_reads_the_windows():

@@ -63,6 +63,10 @@ BENCHMARKS = {
         "data/replanning/timing.json", "data/replanning/replanning_study.manifest.json",
         "pipelines", "one run per method (receding horizon: median step), "
         "BLAS threads: {blas_threads}"),
+    "re-planning like for like": Benchmark(
+        "data/replanning/bench_replanning.json",
+        "data/replanning/bench_replanning.manifest.json", "bench",
+        "every recorded window replayed, best of {repeats} interleaved rounds"),
     "campaign on Dask": Benchmark(
         "data/campaign/bench_campaign.json", "data/campaign/bench_campaign.manifest.json",
         "bench", "best of {repeats} runs per mode"),
@@ -81,6 +85,11 @@ FORMATS: dict[str, dict[str, str]] = {
     "governor": {"median ms": ".1f", "p95 ms": ".1f", "max ms": ".0f", "median / dual's": ".2f"},
     "replanning": {"sweep ms": ".2f", "receding ms": ".2f", "receding, compiled ms": ".2f",
                    "IPOPT ms": ".2f", "IPOPT / compiled": ".1f"},
+    "replanning like for like": {"ours ms (median)": ".3f", "ours ms (worst)": ".3f",
+                                 "fastest IPOPT ms (median)": ".2f",
+                                 "IPOPT / ours (median)": ".1f",
+                                 "IPOPT / ours (worst window)": ".1f",
+                                 "ours / floor (median)": ".1f", "IPOPT build s (max)": ".2f"},
     "campaign": {"best s": ".2f", "trials / s": ".0f", "vs in-process": ".2f",
                  "cluster start-up s": ".2f"},
 }
@@ -219,6 +228,25 @@ def replanning_rows(timing: dict[str, Any]) -> list[dict[str, Any]]:
     return [{"case": case, **{col: 1e3 * t[k] for col, k in keys.items()},
              "IPOPT / compiled": t["nlp"] / t["receding_compiled"]}
             for case, t in timing["seconds_per_outer_step"].items()]
+
+
+def replanning_like_for_like_rows(bench: dict[str, Any]) -> list[dict[str, Any]]:
+    """Per problem of ``bench_replanning``: our compiled window solve against the fastest IPOPT
+    configuration on the same recorded windows (solvers built beforehand, their build apart),
+    and against the floor (our J + gradient evaluations timed in a C loop)."""
+    rows = []
+    for case, c in bench["cases"].items():
+        fastest = min(c[k]["median"] for k in ("ipopt_seconds", "ipopt_jit_seconds",
+                                                "ipopt_exact_seconds"))
+        rows.append({"case": case, "windows": c["windows_solved"],
+                     "ours ms (median)": 1e3 * c["ours_seconds"]["median"],
+                     "ours ms (worst)": 1e3 * c["ours_seconds"]["max"],
+                     "fastest IPOPT ms (median)": 1e3 * fastest,
+                     "IPOPT / ours (median)": c["fastest_ipopt_over_ours"]["median"],
+                     "IPOPT / ours (worst window)": c["fastest_ipopt_over_ours"]["worst"],
+                     "ours / floor (median)": c["ours_over_floor"]["median"],
+                     "IPOPT build s (max)": max(c["ipopt_build_seconds"].values())})
+    return rows
 
 
 def campaign_rows(bench: dict[str, Any]) -> list[dict[str, Any]]:

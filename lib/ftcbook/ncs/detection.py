@@ -20,6 +20,23 @@ def cases(det: Mapping[str, Any]) -> dict[tuple[float, str, str], Mapping[str, A
     return {(c["sigma"], c["fault"], c["observer"]): c for c in det["cases"]}
 
 
+def batch_check_error(det: Mapping[str, Any]) -> float:
+    """The pipeline's cross-check of its batched simulation against the reference simulation:
+    the decade of the largest error (``batch_check_error_decade``, what the pipeline records
+    now), or the largest error itself in an artifact of an earlier run
+    (``batch_check_max_error``).
+
+    Raises
+    ------
+    ValueError
+        If the artifact records neither.
+    """
+    for key in ("batch_check_error_decade", "batch_check_max_error"):
+        if key in det:
+            return float(det[key])
+    raise ValueError("the detection artifact records no batch cross-check error")
+
+
 def quiet_threshold(case: Mapping[str, Any], thresholds: Any) -> tuple[float, float, float]:
     """``(J, detection probability, mean delay)`` at the smallest threshold with no false alarm
     in any run.

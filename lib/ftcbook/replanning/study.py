@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from ftcbook.book.checks import finite, positive
 from ftcbook.control.signed_power import signed_power
 from ftcbook.replanning.discrete_tsm import DiscreteTSM
 from ftcbook.replanning.holonomic_robot import (
@@ -250,3 +251,31 @@ def sensitivity_rows(results: Mapping[str, Any], timing: Mapping[str, Any],
             "online step (compiled)": f"{1e3 * t['receding_compiled']:.2f} ms",
             "IPOPT / step": f"{1e3 * t['nlp']:.0f} ms"}
     return rows
+
+
+def equilibrium_ranks(a: float, b: float, h: float) -> dict[str, int]:
+    """Ranks behind the equilibrium step of Theorem 5.2.1's proof (eqs 5.38, 5.41, 5.42, 5.44).
+
+    Each costate relation is written ``M_next λ_{ζ+1} = M_now λ_ζ``; at an equilibrium
+    (λ_ζ = λ_{ζ+1}, eq. 5.41) it becomes ``(M_next − M_now) λ = 0``. For (5.38),
+    ``λ1' = λ1 − Aλ2'``, ``λ2' = λ2 − hλ1' + Bλ2'``; for (5.44), ``λ1' = λ1``, ``λ2 = hλ1'``;
+    (5.42) is ``Aλ2 = 0``, ``−hλ1 + Bλ2 = 0``. Equal ranks of a system alone and stacked with
+    (5.42) mean the two state the same conditions.
+    """
+    a, b, h = finite(a, "A"), finite(b, "B"), positive(h, "h")
+    eq542 = np.array([[0.0, a], [-h, b]])
+    eq538 = np.array([[1.0, a], [h, 1 - b]]) - np.eye(2)
+    eq544 = np.array([[1.0, 0.0], [h, 0.0]]) - np.eye(2)
+    rank = np.linalg.matrix_rank
+    return {"5.42": int(rank(eq542)), "5.38": int(rank(eq538)),
+            "5.38 with 5.42": int(rank(np.vstack([eq538, eq542]))),
+            "5.44": int(rank(eq544)), "5.44 with 5.42": int(rank(np.vstack([eq544, eq542])))}
+
+
+def proof_coefficients(problem: ReplanningProblem) -> tuple[float, float, float]:
+    """``(A, B, h)`` of eqs (5.39)–(5.40) at the first sample of the x axis without re-planning,
+    with A's sign corrected (``A = 1/h + P``, ``B = Q``; see :func:`rearrangement_residuals`)."""
+    ro = problem.rollout(np.zeros((problem.n_slow, problem.axes)))
+    P, Q = problem.tsm.jacobian(ro.eps1[0, 0], ro.eps2[0, 0])
+    h = problem.tsm.h
+    return float(1 / h + P), float(Q), h

@@ -111,6 +111,35 @@ class FixedTimeTSM:
         u_reach = -self.guard_ratio(e2) * self.reaching(s) / (a2g2 * g)
         return u_eq + u_reach
 
+    def manifold_velocity(self, e1: ArrayLike) -> NDArray[np.float64]:
+        """The ``e2`` that puts ``(e1, e2)`` on ``s = 0``: (4.5) solved,
+        ``e2 = -((e1 + alpha1 e1^gamma1) / alpha2)^(1/gamma2)`` (sign-keeping powers)."""
+        e1 = np.asarray(e1, dtype=float)
+        if not np.all(np.isfinite(e1)):
+            raise ValueError("e1 must be finite")
+        inner = (e1 + self.alpha1 * signed_power(e1, self._g1)) / self.alpha2
+        return -signed_power(inner, 1.0 / self._g2)
+
+    def lyapunov_rate(self, e1: ArrayLike, e2: ArrayLike, f: ArrayLike, g: ArrayLike,
+                      xdd: ArrayLike = 0.0, d: ArrayLike = 0.0,
+                      d_hat: ArrayLike = 0.0) -> NDArray[np.float64]:
+        """``dV/dt = s ds/dt`` for ``V = s^2/2`` (4.11) under the law (4.10), by the chain rule.
+
+        ``ds/dt = (1 + alpha1 gamma1 |e1|^(gamma1-1)) e2 + alpha2 gamma2 |e2|^(gamma2-1) de2/dt``
+        with ``de2/dt = f + g u + d - xdd`` and ``u`` = :meth:`control` -- computed from the loop,
+        not from the closed form (4.12), which it reproduces when ``d = d_hat``.
+        """
+        args = {"e1": e1, "e2": e2, "f": f, "g": g, "xdd": xdd, "d": d, "d_hat": d_hat}
+        a = {k: np.asarray(v, dtype=float) for k, v in args.items()}
+        for k, v in a.items():
+            if not np.all(np.isfinite(v)):
+                raise ValueError(f"{k} must be finite")
+        u = self.control(a["e1"], a["e2"], a["f"], a["g"], a["xdd"], a["d_hat"])
+        e2_dot = a["f"] + a["g"] * u + a["d"] - a["xdd"]
+        s_dot = ((1.0 + self.alpha1 * self._g1 * np.abs(a["e1"]) ** (self._g1 - 1)) * a["e2"]
+                 + self.alpha2 * self._g2 * np.abs(a["e2"]) ** (self._g2 - 1) * e2_dot)
+        return self.manifold(a["e1"], a["e2"]) * s_dot
+
     def reaching_time_bound(self) -> float:
         """Polyakov's bound on the time to reach ``s = 0`` from anywhere (``mu = 1``).
 

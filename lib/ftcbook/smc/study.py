@@ -2,18 +2,20 @@
 
 Which runs of :func:`~ftcbook.smc.fault_matrix.simulate_example` the chapter compares (the
 printed and the SDP observer gain, without the disturbance observer, without compensation; a
-constant fault; a nominal loop; the sampled-data loop), and the numbers it reads from them, as
-rows for :func:`ftcbook.book.tables.show_table`.
+constant fault; a nominal loop; the sampled-data loop; a different initial fault estimate), the
+numbers it reads from them, and where ``dV/dt`` of (4.12) vanishes, as rows for
+:func:`ftcbook.book.tables.show_table`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ftcbook.book.checks import finite, instance, positive
 from ftcbook.smc.fault_matrix import ExampleRun, ThesisExample, Variant, simulate_example
 from ftcbook.smc.fixed_time_smc import FixedTimeTSM
 
@@ -21,14 +23,22 @@ CONTINUOUS = {"sample_time": None, "rtol": 1e-6, "atol": 1e-7}
 """Options of :func:`simulate_example` for the chapter's continuous-time runs."""
 
 
-def printed_gains_error(tsm: FixedTimeTSM) -> str | None:
-    """Why the reaching gains of (4.34) as printed, ``β1 = 0.7, ξ1 = 13/7, β2 = 11, ξ2 = 11/15``,
-    are refused by :class:`FixedTimeTSM` (``None`` if they were accepted)."""
-    try:
-        dataclasses.replace(tsm, beta1=0.7, xi1=(13, 7), beta2=11.0, xi2=(11, 15))
-    except ValueError as err:
-        return str(err)
-    return None
+def printed_gains_errors(tsm: FixedTimeTSM) -> dict[str, ValueError | None]:
+    """Why each slot of (4.34) as printed is refused by :class:`FixedTimeTSM`.
+
+    ``"xi1"``: ``tsm`` with ``beta1 = 0.7, xi1 = 13/7`` (its other slot kept); ``"xi2"``: with
+    ``beta2 = 11, xi2 = 11/15``. Each value is the ``ValueError`` raised, ``None`` if accepted.
+    """
+    trials = {"xi1": {"beta1": 0.7, "xi1": (13, 7)}, "xi2": {"beta2": 11.0, "xi2": (11, 15)}}
+    out: dict[str, ValueError | None] = {}
+    for slot, change in trials.items():
+        try:
+            dataclasses.replace(tsm, **change)
+        except ValueError as err:
+            out[slot] = err
+        else:
+            out[slot] = None
+    return out
 
 
 def example_runs(ex: ThesisExample, sdp_L: ArrayLike) -> dict[str, ExampleRun]:
@@ -55,6 +65,13 @@ def run_summary(run: ExampleRun) -> dict[str, float]:
             "max |u|": float(np.abs(run.u).max()),
             "TV(u) 20–40 s": run.total_variation(20, 39.99),
             "TV(u) 60–80 s": run.total_variation(60, 80)}
+
+
+def start_run(ex: ThesisExample, theta_hat0: float = 1.0) -> ExampleRun:
+    """The fault-tolerant loop (printed ``L``) started from ``θ̂(0) = theta_hat0`` instead of the
+    book's choice: how much the narratives of Figs 4.2–4.5 depend on the unprinted ``θ̂(0)``."""
+    started = dataclasses.replace(ex, theta_hat0=theta_hat0)
+    return simulate_example(started, [Variant("start")], **CONTINUOUS)["start"]
 
 
 def constant_fault(ex: ThesisExample, theta: float = 1.2,
@@ -109,3 +126,38 @@ def settling_times(run: ExampleRun, steps: Sequence[float] = (0.0, 40.0, 80.0),
         t_e = run.t[m][np.argmax(np.abs(run.x[m, 0] - run.reference[m]) < e_tol)] - a
         out[a] = (float(t_s), float(t_e))
     return out
+
+
+def lyapunov_at(ex: ThesisExample,
+                points: Mapping[str, tuple[float, float]]) -> dict[str, dict[str, float]]:
+    """``s``, ``dV/dt`` (:meth:`FixedTimeTSM.lyapunov_rate`) and ``de2/dt`` of the nominal loop
+    (``Δd = Δ̂d = 0``, ``Θ = 1``, reference ``ex.reference[0]``) at named error points
+    ``(e1, e2)``: where (4.12)'s ``dV/dt`` vanishes."""
+    instance(ex, ThesisExample, "ex")
+    out = {}
+    for name, (e1, e2) in points.items():
+        e1, e2 = finite(e1, f"e1 of {name!r}"), finite(e2, f"e2 of {name!r}")
+        x = np.array([ex.reference[0] + e1, e2])
+        f, g = float(ex.A[1] @ x), ex.g(x[0])
+        out[name] = {"e1": e1, "e2": e2, "s": float(ex.tsm.manifold(e1, e2)),
+                     "dV/dt": float(ex.tsm.lyapunov_rate(e1, e2, f, g)),
+                     "de2/dt": float(f + g * ex.tsm.control(e1, e2, f, g))}
+    return out
+
+
+def sliding_rate(ex: ThesisExample, run: ExampleRun, t1: float, s_tol: float = 1e-6,
+                 e_tol: float = 1e-2) -> dict[str, float]:
+    """``dV/dt`` along a nominal run (:func:`nominal_run`) on its samples before ``t1`` that
+    slide (``|s| < s_tol``) while ``|e1| > e_tol``: the largest ``|dV/dt|`` there, the time
+    those samples span (count times the sample step) and the largest ``|e1|`` among them."""
+    instance(ex, ThesisExample, "ex")
+    instance(run, ExampleRun, "run")
+    t1, s_tol, e_tol = finite(t1, "t1"), positive(s_tol, "s_tol"), positive(e_tol, "e_tol")
+    e1, e2 = run.x[:, 0] - run.reference, run.x[:, 1]
+    rate = ex.tsm.lyapunov_rate(e1, e2, run.x @ ex.A[1], ex.g(run.x[:, 0]))
+    m = (np.abs(run.s) < s_tol) & (np.abs(e1) > e_tol) & (run.t < t1)
+    if not m.any():
+        raise ValueError(f"no sample before t1 = {t1} has |s| < {s_tol} and |e1| > {e_tol}")
+    return {"max |dV/dt|": float(np.abs(rate[m]).max()),
+            "sliding time (s)": float(m.sum() * np.diff(run.t).min()),
+            "max |e1|": float(np.abs(e1[m]).max())}
