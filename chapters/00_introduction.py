@@ -359,7 +359,8 @@ show_table(tour.shape_rows(CHAPTERS), index="chapter", fmt=".2f")
 #    is the computed test of the verdict (a false one raises); the book's own targets (a speed,
 #    a coverage it set itself) go to `claims.target(what, set_by, ours, verdict, evidence=...)`,
 #    shown apart from the sources' claims; then `claims.expect(n_claims, n_targets)` with the
-#    exact counts, `claims.show()` and a short list of what the chapter adds. Check the chapter's shape against the rules above.
+#    exact counts, `claims.show()` and a short list of what the chapter adds. Check the
+#    chapter's shape against the rules above.
 # 4. Anything that takes more than about a minute goes in `pipelines/<name>.py`: an `--out`
 #    argument, fixed seeds, results written with `ftcbook.book.manifest.write_json`, and a
 #    manifest from `write_manifest` (its inputs are computed: the script's import graph and the

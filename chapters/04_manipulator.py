@@ -37,10 +37,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import display
 
-from ftcbook.arm import crosscheck, loop_studies, observers, workspace
+from ftcbook.arm import crosscheck, loop_studies, observer_sweep, observers, workspace
 from ftcbook.arm import figures as arm_figures
 from ftcbook.arm import kinematics as kin
 from ftcbook.arm import newton_euler as ne
+from ftcbook.arm import thesis_scenario as scenario
 from ftcbook.arm.computed_torque import DOUBLE_INTEGRATOR, ClosedLoop, simulate
 from ftcbook.arm.computed_torque import observer_stability_margin as stability_margin
 from ftcbook.arm.parameters import irb120_distributed, irb120_point_mass, irb120_rows
@@ -165,12 +166,15 @@ claim("IK (3.22)–(3.25) as printed", "Sec. 3.3", "valid in the upper/lower hal
       f"exact on 0 % of {grid['n_reachable']} reachable targets (either reading of θ2)",
       "does not hold",
       evidence=printed["fraction_exact"] == 0.0 and printed_v["fraction_exact"] == 0.0)
+turn = np.degrees(np.ptp(np.unique(branches[:, 0].round(12))))   # joint 1's two values above
+outward = repaired["fraction_exact_where_forearm_outward"]
 claim("IK (3.18): θ1 = ± arccos(...)", "eq. 3.18", "a pair of solutions",
       f"the sign is set by sgn(p_z) ('+' {100 * plus:.0f} % vs '-' {100 * minus:.0f} % for "
-      "p_z ≤ 0); the second solution is θ1 + π", "does not hold", evidence=plus > 5 * minus)
+      f"p_z ≤ 0); the second solution is θ1 + {turn:.0f}°", "does not hold",
+      evidence=plus > 5 * minus and np.isclose(turn, 180.0))
 claim("IK with the two repairs", "eqs. 3.22, 3.25", "—",
-      f"exact on {100 * repaired['fraction_exact']:.0f} %; on 100 % of targets in front with "
-      "forearm outward", "corrected",
+      f"exact on {100 * repaired['fraction_exact']:.0f} %; on {100 * outward:.0f} % of targets "
+      "in front with forearm outward", "corrected",
       evidence=repaired["fraction_exact_where_forearm_outward"] == 1.0
       and repaired["fraction_exact"] < 0.9)   # arccos/arcsin ranges miss the rest
 
@@ -238,8 +242,10 @@ print(f"{bench['states']} states, best of {bench['repeats']} runs, on {machine['
 for m in bench["models"].values():
     assert max(m["agreement_max_abs"].values()) < 1e-10   # the timed codes computed the same
 ratio = max(m["ratios"]["ours_batched/pinocchio"] for m in bench["models"].values())
-claim("batched Newton–Euler at most half of Pinocchio's per-state time", "our target", "—",
-      f"ratio {ratio:.2f} (worst model, measured)", "met" if ratio <= 0.5 else "not met")
+met = ratio <= 0.5
+claims.target("batched Newton–Euler at most half of Pinocchio's per-state time",
+              "book's benchmark target", f"ratio {ratio:.2f} (worst model, measured)",
+              "met" if met else "not met", evidence=(ratio <= 0.5) if met else (ratio > 0.5))
 
 # %% [markdown]
 # Batching is where the speed comes from: called one state at a time, the same numpy code pays
@@ -265,10 +271,12 @@ K = ld.state_feedback_gain(A, B, [-1 + 1j, -1 - 1j])                 # python-co
 print("Q_c =", Qc.tolist(), " rank", np.linalg.matrix_rank(Qc))
 print("characteristic polynomial of the poles -1±j:", char, "  K (3.37) =", hand["K"],
       " K =", K)
-claim("Q_c and its rank", "eqs. 3.33–3.34", "[[0,1],[1,0]], rank 2", "[[0,1],[1,0]], rank 2",
-      "holds", evidence=np.allclose(Qc, [[0, 1], [1, 0]]) and np.linalg.matrix_rank(Qc) == 2)
-claim("characteristic polynomial for −1 ± j", "eq. 3.35", "λ² − 2λ + 2", "λ² + 2λ + 2",
-      "sign slip (3.36 uses the right one)", evidence=np.allclose(char, [1.0, 2.0, 2.0]))
+claim("Q_c and its rank", "eqs. 3.33–3.34", "[[0,1],[1,0]], rank 2",
+      f"{Qc.astype(int).tolist()}, rank {np.linalg.matrix_rank(Qc)}", "holds",
+      evidence=np.array_equal(Qc, [[0, 1], [1, 0]]) and np.linalg.matrix_rank(Qc) == 2)
+claim("characteristic polynomial for −1 ± j", "eq. 3.35", "λ² − 2λ + 2",
+      loop_studies.polynomial_text(char), "sign slip (3.36 uses the right one)",
+      evidence=np.allclose(char, [1.0, 2.0, 2.0]))
 claim("Ackermann gain", "eq. 3.38", "K = [2, 2]", f"K = {K.ravel().tolist()}", "holds",
       evidence=np.allclose(hand["K"], K) and np.allclose(K, [[2.0, 2.0]]))
 
@@ -281,16 +289,16 @@ claim("Ackermann gain", "eq. 3.38", "K = [2, 2]", f"K = {K.ravel().tolist()}", "
 # Only the angles are measured. $(A, C)$ is observable (3.41–3.44); the full-order observer
 # (3.45) with both error poles at $-5$ comes from the dual design (3.47–3.50). The thesis also
 # mentions a reduced-order observer but gives no design; ours estimates the rate alone from
-# $z' = -\ell z - \ell^2 y + v$, $\hat{\dot\theta} = z + \ell y$, with its single pole at $-\ell$.
+# $z' = -\ell z - \ell^2 y + v$, $\hat{\dot\theta} = z + \ell y$, with its single pole at $-\ell$
+# — the book's choice $\ell = 5$ here, swept in Sec. 6.
 
 # %%
 V = ld.observability_matrix(A, C)
 L = ld.observer_gain(A, C, [-5.0, -5.0])
 full = observers.full_order_observer(A, B, C, [-5.0, -5.0])
-reduced = observers.reduced_order_observer(A, B, C, [-5.0])
 print("rank V =", np.linalg.matrix_rank(V), "  L =", L.ravel(), "  A - LC =", full.F.tolist())
-claim("observability of (A, C)", "eq. 3.44", "rank V = 2", "rank V = 2", "holds",
-      evidence=np.linalg.matrix_rank(V) == 2)
+claim("observability of (A, C)", "eq. 3.44", "rank V = 2",
+      f"rank V = {np.linalg.matrix_rank(V)}", "holds", evidence=np.linalg.matrix_rank(V) == 2)
 claim("observer gain for poles at −5", "eqs. 3.49–3.51", "L = [10, 25], A−LC = [[−10,1],[−25,0]]",
       f"L = {L.ravel().tolist()}, A−LC = {full.F.tolist()}", "holds",
       evidence=np.allclose(L.ravel(), [10, 25]) and np.allclose(full.F, [[-10, 1], [-25, 0]]))
@@ -298,55 +306,162 @@ claim("observer gain for poles at −5", "eqs. 3.49–3.51", "L = [10, 25], A−
 # %% [markdown]
 # ## 6. The closed loop of Sec. 3.6 (figs 3.12–3.17)
 #
-# The arm starts at rest at $(20°, 30°, -20°)$ (3.53) and the observer at zero — it knows
-# nothing. The control law (3.39) regulates every joint to zero; the torque uses the estimated
-# state. The thesis does not say where its observer starts nor how long the plotted transient
-# is; its axes run to 100 s, so we simulate as long.
+# The arm starts at rest at $(20°, 30°, -20°)$ (3.53). The thesis says only that its observer
+# starts somewhere else, and it prints no target: what is left of its scenario is six MATLAB
+# plots over 100 s. Their vertical axes, as the scan prints them:
 
 # %%
-q0 = np.radians([20.0, 30.0, -20.0])
-run_full = simulate(point, point, K, full, q0, np.zeros((3, 2)), np.zeros(3), t_final=100.0)
-fig = arm_figures.observer_loop_figure(run_full, t_max=15.0)
+show_table(scenario.printed_axes_rows())
+
+# %% [markdown]
+# In its default (*auto*) mode MATLAB ends an axis on the first tick beyond the data, so each
+# printed range bounds the curves — state and estimate — from both sides: their minimum lies in
+# the lowest tick interval, their maximum in the highest. (Fig. 3.15 is labelled joint 2, but by
+# the state order of (3.28) $x_4$ is joint 1's rate.) Two readings follow. The angle plots
+# reach zero — figs 3.12–3.13 from above, fig. 3.14 from below — which the estimates do when
+# the observer starts at zero, as we assume. And they reach 90–100° and −100° to −120°, far from
+# the start: the targets are not zero. The time axes, 0 to 100 s in steps of 20, set the length
+# of the scenario's runs below.
+#
+# The reading rests on two assumptions, both stated here because the thesis confirms neither:
+# that the limits are MATLAB's automatic ones (a hand-set axis would bound nothing), and that
+# the observer starts at zero (another start shifts the estimates and so the intervals below).
+# To read the targets we use the loop the thesis designs: each joint the double integrator
+# (3.43) with its observer and $v = -K(\hat x - x_{\text{ref}})$ (3.39), the separation it
+# assumes (`thesis_scenario.separated_run`, exact on a 5 ms grid). There a joint's curves are
+# affine in its target, so one sweep of targets in 0.1° steps finds every target that
+# reproduces a printed axis exactly (`thesis_scenario.targets_from_axes`):
+
+# %%
+q0, z_zero = np.radians([20.0, 30.0, -20.0]), np.zeros((3, 2))
+read = scenario.targets_from_axes(K, full, q0, z_zero, np.linspace(-180.0, 180.0, 3601))
+show_table(read, fmt={"low": ".1f", "high": ".1f"})
+angle_rows, rate_rows = read[:3], read[3:]
+q_read_deg = np.array([scenario.round_target(r["low"], r["high"]) for r in angle_rows])
+zero_axes = scenario.run_axes(scenario.separated_run(K, full, q0, z_zero, np.zeros(3)))[:3]
+bands = ", ".join(f"r{r['joint']} ∈ [{r['low']:.1f}, {r['high']:.1f}]°" for r in angle_rows)
+claim("targets of figs 3.12–3.14", "Sec. 3.6",
+      f"not printed; axes {', '.join(a['printed'] for a in zero_axes)} °",
+      f"{bands} (design loop, observer from zero); a regulation to zero gives axes "
+      f"{', '.join(a['ours'] for a in zero_axes)}",
+      f"non-zero; read as ({', '.join(f'{v:g}' for v in q_read_deg)})°",
+      evidence=all(r["contiguous"] and (r["low"] > 0 or r["high"] < 0) for r in angle_rows)
+      and not any(a["agrees"] for a in zero_axes))
+
+# %% [markdown]
+# Each angle axis is reproduced on one interval of targets, roughly 10° to 20° wide; the
+# scenario takes the multiple of 10° nearest each interval's centre
+# (`thesis_scenario.round_target`), the value a designer would have typed. No target reproduces
+# a rate axis (the last three rows are empty). With the scenario fixed, we run the design loop
+# and the arm itself (point masses, exact model), first with the thesis's observer and then
+# with the poles moved to $-12$ (Sec. 7 explains why), and set each run's axes beside the
+# printed ones:
+
+# %%
+q_read, fast = np.radians(q_read_deg), observers.full_order_observer(A, B, C, [-12.0, -12.0])
+design = scenario.separated_run(K, full, q0, z_zero, q_read)
+arm5, arm12 = (simulate(point, point, K, obs, q0, z_zero, q_read, t_final=100.0)
+               for obs in (full, fast))
+table, axes6 = scenario.axes_table({"design loop, poles −5": design, "arm, poles −5": arm5,
+                                    "arm, poles −12": arm12})
+show_table(table)
+fig = arm_figures.observer_loop_figure(
+    arm5, t_max=100.0, printed=scenario.PRINTED_AXES, reference=design,
+    title="The scenario read from the axes: the arm, thesis's observer (black: design loop)")
 plt.show()
 
 # %% [markdown]
-# The estimates start at zero, so the first seconds show the transient the thesis describes: the
-# rate estimates swing far off and the angle estimates overshoot before both lock on. Three
-# numbers make its statements testable: when every estimation error falls below $10^{-3}$ for
-# good (`ClosedLoopRun.settling_time`), the largest error of a rate estimate, and the angles left
-# after 100 s. To compare the two observers on equal terms we also run them from the *same*
-# initial error, with the same pole at $-5$ (`loop_studies.observer_race`): angles right and
-# every rate estimate off by 1 rad/s, since a reduced-order observer cannot be wrong about the
-# angle it measures.
+# The design loop reproduces the three angle axes (by construction) and converges within a few
+# seconds, as the thesis says; its rates stay well inside the printed rate axes, which remain
+# unexplained with an observer started at zero (the faster observer's larger early swings come
+# closer, but match none either). The arm with the thesis's observer does not settle: joints 2
+# and 3 keep swinging for the whole 100 s (in the figure, the dotted lines are the printed
+# limits and the black curves the design loop, which the arm leaves from the first instants).
+# Every target read from figs 3.13–3.14 lies where poles at $-5$ leave the arm locally unstable
+# (Sec. 7); with poles at $-12$ the arm settles on the scenario. The targets matter: around the
+# level arm, where a regulation to zero ends, the same observer is stable (Sec. 7's map), which
+# is why a run to zero converges and hides the problem.
 
 # %%
-fair = loop_studies.observer_race(point, K, (full, reduced), q0, rate_error=1.0, t_final=10.0)
-t_full = run_full.settling_time(1e-3)
-t_full_fair, t_red_fair = (fair[k].settling_time(1e-3) for k in ("full-order", "reduced-order"))
-peak_rate_err = np.degrees(np.abs(run_full.qd - run_full.qd_hat).max())
-overshoot = np.degrees((run_full.q_hat - run_full.q).max(axis=0)).max()
-q_final = np.degrees(np.abs(run_full.q[-1]).max())
-print(f"estimation error below 1e-3 after {t_full:.2f} s (full-order from zero); same initial "
-      f"rate error of 1 rad/s: below 1e-3 after {t_full_fair:.2f} s (full-order), "
-      f"{t_red_fair:.2f} s (reduced-order, same pole -5); largest rate-estimate error "
-      f"{peak_rate_err:.0f} °/s; final |q| = {q_final:.1e} °")
+t_design, t5, t12 = (r.settling_time(1e-3) for r in (design, arm5, arm12))
+e5, e12 = (np.degrees(np.abs(kin.wrap(r.q[-1] - q_read)).max()) for r in (arm5, arm12))
+peak_rate_err = np.degrees(np.abs(design.qd - design.qd_hat).max())
+overshoot = np.degrees((design.q_hat - design.q).max(axis=0)).max()
+rate_axes = {label: ", ".join(a["ours"] for a in rows[3:]) for label, rows in axes6.items()}
+claim("rate axes of figs 3.15–3.17", "Sec. 3.6",
+      ", ".join(r["printed"] for r in table[3:]) + " °/s",
+      f"design loop on the scenario: {rate_axes['design loop, poles −5']}, and no target on "
+      f"the grid reproduces any; arm with poles −12: {rate_axes['arm, poles −12']}",
+      "not reproduced", evidence=all(r["count"] == 0 for r in rate_rows)
+      and not any(a["agrees"] for rows in axes6.values() for a in rows[3:]))
 claim("estimates converge after a few seconds", "Sec. 3.6", "a few seconds",
-      f"error < 1e-3 after {t_full:.1f} s", "holds", evidence=t_full < 5.0)
+      f"design loop {t_design:.1f} s; arm, poles −5: not settled in 100 s; poles −12: "
+      f"{t12:.1f} s (error < 1e-3)", "holds for the design loop; not for the arm (Sec. 7)",
+      evidence=t_design < 5.0 and t5 == np.inf and t12 < 5.0)
 claim("static error goes to zero", "Sec. 3.4.2", "zero",
-      f"max θ(100 s) = {q_final:.0e} ° (exact model)", "holds",
-      evidence=np.abs(run_full.q[-1]).max() < 1e-8)
+      f"arm at 100 s: {e12:.0e} ° (poles −12), {e5:.0f} ° (poles −5)",
+      "holds once the observer stabilises the arm", evidence=e12 < 1e-6 and e5 > 1.0)
 claim("oscillation of the estimates at the start", "Sec. 3.6", "yes",
-      f"rate estimate off by up to {peak_rate_err:.0f} °/s, angle estimate overshoots by "
-      f"{overshoot:.1f} °", "holds", evidence=peak_rate_err > 0 and overshoot > 0)
-claim("full-order converges faster than reduced-order", "Sec. 3.6", "yes (poles not given)",
-      f"same pole −5, same initial error: reduced-order {t_red_fair:.2f} s vs full-order "
-      f"{t_full_fair:.2f} s to 1e-3", "not reproduced", evidence=t_red_fair < t_full_fair)
+      f"design loop: rate estimate off by up to {peak_rate_err:.0f} °/s, angle estimate "
+      f"overshoots by {overshoot:.1f} °", "holds", evidence=peak_rate_err > 0 and overshoot > 0)
 
 # %% [markdown]
-# With equal poles the reduced-order observer is the faster one: it does not have to estimate
-# the angle it measures, and its single error mode $e^{-5t}$ decays faster than the full
-# observer's double pole $t\,e^{-5t}$. The thesis's contrary statement must rest on reduced-order
-# poles it does not give; we cannot reproduce it as stated.
+# ### Which observer converges first
+#
+# The thesis adds that the full-order estimates converge faster than a reduced-order observer's,
+# but gives neither the reduced-order design nor its figure, so the claim turns on a pole it
+# does not state. Under separation each observer's error evolves on its own, $e' = Fe$, and
+# the question has an exact answer (`observer_sweep`). We race the two from the same initial
+# error — angles right (a reduced-order observer cannot be wrong about the angle it measures)
+# and every rate off by 1 rad/s — to $10^{-3}$, sweeping the reduced-order pole $-\ell$; then
+# again in the arm's loop, regulating to zero from (3.53) (`loop_studies.observer_race`).
+#
+# The first table gives the reduced-order observer's time for each pole, alone and in the loop.
+# The second takes three full-order designs (a double pole at $-a$): its own time alone, the
+# pole $\ell^*$ at which the two observers tie — from the same error, and with both started at
+# zero as in the thesis's runs — and the same in the loop (none where the full-order observer
+# does not settle there). Below $\ell^*$ the full-order observer is the first, above it the
+# reduced-order one. Started at $z = 0$, the reduced-order observer estimates the rate as
+# $\ell y$, so its initial error grows with its pole: the second $\ell^*$ accounts for that.
+
+# %%
+sweep = observer_sweep.reduced_sweep(point, K, q0, [1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 8.0, 12.0])
+show_table(sweep, fmt=".3g")
+_, d5, d12 = doubles = observer_sweep.full_order_rows(point, K, q0, [2.0, 5.0, 12.0], sweep)
+show_table(doubles, fmt=".3g")
+at = {r["reduced-order pole"]: r for r in sweep}
+sep5, loop5 = d5["separated (s)"], d5["in the loop (s)"]
+by_tol = [observer_sweep.flip_pole([-5.0, -5.0], tol=tol)["ell_star"] for tol in (1e-2, 1e-6)]
+
+# %% [markdown]
+# Under separation the order flips at one reduced-order pole for each full-order design, at
+# about $0.75a$ for a double pole at $-a$ (the column $\ell^*/a$), and nearer $a$ for a tighter
+# tolerance: the full-order error decays like $t\,e^{-at}$, the reduced-order one like
+# $e^{-\ell t}$. The book's choice $\ell = 5$ makes the reduced-order observer the first,
+# $\ell = 2$ the second. In the loop the answer moves: the gravity that the torque computed
+# from the estimate leaves uncancelled feeds the error back (Sec. 7), stretches the full-order
+# observer's time several-fold, and the flip moves to a much slower pole; at $\ell = 2$ the
+# reduced-order observer is still the first. A full-order double pole at $-2$ does not settle
+# in the loop at all. The thesis's sentence may thus hold for the runs it made, if its
+# reduced-order pole was slow enough, but it is not a property of the two kinds of observer.
+
+# %%
+claim("full-order converges faster than reduced-order (error dynamics)", "Sec. 3.6",
+      "yes (no reduced-order design given)",
+      f"full-order poles −5: full first iff ℓ < {d5['ℓ*, same error']:.2f} "
+      f"({d5['ℓ*, both from zero']:.2f} if both start at zero; {by_tol[0]:.2f} / "
+      f"{by_tol[1]:.2f} at tolerance 1e-2 / 1e-6); ℓ = 5: reduced "
+      f"{at[-5.0]['separated (s)']:.2f} s vs full {sep5:.2f} s; ℓ = 2: "
+      f"{at[-2.0]['separated (s)']:.2f} s", "depends on the unstated reduced-order pole",
+      evidence=at[-5.0]["separated (s)"] < sep5 < at[-2.0]["separated (s)"]
+      and all(2.0 < ell < 5.0 for ell in (d5["ℓ*, same error"], d5["ℓ*, both from zero"],
+                                          *by_tol)))
+claim("full-order converges faster than reduced-order (in the loop)", "Sec. 3.6", "yes",
+      f"full-order −5: {loop5:.2f} s in the loop vs {sep5:.2f} s alone; flip at "
+      f"ℓ* = {d5['ℓ* in the loop']:.2f} (full −12: {d12['ℓ* in the loop']:.2f}); ℓ = 2: reduced "
+      f"still first ({at[-2.0]['in the loop (s)']:.2f} s)", "confounded by the gravity coupling",
+      evidence=loop5 > 2 * sep5 and d5["ℓ* in the loop"] < 2.0 < d5["ℓ*, same error"]
+      and at[-2.0]["in the loop (s)"] < loop5)
 
 # %% [markdown]
 # ## 7. Beyond the source: the observer poles at −5 are not fast enough everywhere
@@ -373,14 +488,27 @@ p_needed = np.sqrt(need)
 print(f"thesis observer (l2 = 25): locally unstable at {100 * unstable:.1f} % of poses; "
       f"every pose needs l2 > {need:.1f}, i.e. a double pole beyond -{p_needed:.2f}")
 q_bad = np.radians([37.9, 107.7, -93.4])       # the pick-and-place set-point below
-fig = arm_figures.margin_figure(angles, margin, mark=q_bad)
+box = [[r["low"], r["high"]] for r in angle_rows[1:]]   # targets read from figs 3.13-3.14
+fig = arm_figures.margin_figure(angles, margin, mark=q_bad, box=box)
 plt.show()
+box_m = {arm.name: scenario.box_margins(arm, L, box) for arm in (point, dist)}
+claim("the scenario of figs 3.12–3.17 is stable with poles −5", "Sec. 3.6", "it converges",
+      "; ".join(f"{name}: margin in [{m.min():.1f}, {m.max():.1f}]"
+                for name, m in box_m.items()) + " over every target read; needs a double pole "
+      f"beyond −{np.sqrt(L[1, 0] - min(m.min() for m in box_m.values())):.2f}",
+      "does not hold for our arm (the thesis's is not printed)",
+      evidence=all(m.max() < 0 for m in box_m.values()))
 
 # %% [markdown]
 # The margin is lowest, far below zero, around $\theta_2 = 90°$, $\theta_3 = 0$ — the arm
 # stretched straight up, both links an inverted pendulum over joint 2 — and highest where the
 # arm hangs below its joints ($\theta_2 < 0$). The zero contour leaves nearly half the grid on
-# the unstable side.
+# the unstable side, and with it the whole rectangle of targets read from figs 3.13–3.14: with
+# link 2 nearly upright, the scenario of Sec. 6 is locally unstable for both of our mass models.
+# The thesis's arm may differ from ours (it lists no parameters); ours would need the double
+# pole given in this section's first row of the claims table. That is less than the whole
+# joint space asks (the pole printed above): the scenario lies in the unstable region but away
+# from its worst corner, the arm stretched straight up.
 #
 # The prediction can be checked at one pose. At the star — the set-point of Sec. 8 — the
 # linearised error obeys $\lambda^2 + l_1\lambda + (l_2 + \min s) = 0$ with $l_1 = 10$, so a
@@ -391,7 +519,6 @@ plt.show()
 
 # %%
 ev_bad = ClosedLoop(point, point, K, full, q_bad).equilibrium_eigenvalues()
-fast = observers.full_order_observer(A, B, C, [-12.0, -12.0])
 ev_fast = ClosedLoop(point, point, K, fast, q_bad).equilibrium_eigenvalues()
 m_bad = stability_margin(point, q_bad, L)
 predicted = (-10 + np.sqrt(100 - 4 * m_bad)) / 2   # root of λ² + 10λ + margin
@@ -461,12 +588,17 @@ plants = {"exact model": point,
 rows = loop_studies.model_error_rows(plants, point, K, fast, q0, q_ref, target, t_final=40.0)
 show_table(rows, fmt={"final angle error (°)": ".2g", "final tool error (mm)": ".3g"})
 finals = {r["plant (controller: point masses)"]: r["final angle error (°)"] for r in rows}
-assert finals["exact model"] < 1e-4 and min(finals["masses +5 %"], finals["masses −5 %"]) > 1.0
+off = [finals["masses +5 %"], finals["masses −5 %"]]
 dG = ne.gravity_torques(point, q_ref) - ne.gravity_torques(dist, q_ref)
 print(f"point-mass vs distributed model at the set-point: gravity torques differ by "
       f"{np.round(dG, 1)} N m, against the {1.05 - 1:.0%} mass error's "
       f"{np.round(0.05 * ne.gravity_torques(point, q_ref), 1)} N m")
 assert np.abs(dG).max() > np.abs(0.05 * ne.gravity_torques(point, q_ref)).max()
+claim("static error goes to zero, with model error", "Sec. 3.4.2", "zero",
+      f"masses ±5 %: {min(off):.0f}–{max(off):.0f}° left after 40 s (exact model "
+      f"{finals['exact model']:.0e}°); point vs distributed masses: gravity off by up to "
+      f"{np.abs(dG).max():.1f} N m", "holds for the exact model only",
+      evidence=finals["exact model"] < 1e-4 and min(off) > 1.0)
 
 # %% [markdown]
 # A 5 % mass error already leaves an offset of tens of degrees, and the point-mass model is
@@ -475,10 +607,18 @@ assert np.abs(dG).max() > np.abs(0.05 * ne.gravity_torques(point, q_ref)).max()
 # chapters) has to add integral action, higher gains or an estimate of the mismatch.
 #
 # ## Claims checked
+#
+# Some rows rest on readings rather than on printed numbers, and say so. The scenario of Sec. 6
+# rests on MATLAB's automatic limits and on an observer started at zero; the instability of
+# that scenario rests on our arm's parameters, which the thesis does not list (a different arm
+# shifts the margins, not the mechanism); and the order of convergence of the two observers
+# rests on a reduced-order pole the thesis does not give, so those rows state where the order
+# flips instead of fixing one pole. The book's own benchmark target is listed apart, after the
+# source's claims.
 
 # %%
+claims.expect(19, 1)
 claims.show()
-assert len(claims) >= 12
 
 # %% [markdown]
 # ## What this chapter adds to the source
@@ -488,5 +628,8 @@ assert len(claims) >= 12
 # - Newton–Euler dynamics batched over states, equal to Drake and Pinocchio to round-off for a
 #   point-mass and a distributed-inertia arm, and timed against them.
 # - Drake's `InverseKinematics` as the nonlinear-program view of the same problem.
-# - A reduced-order observer designed and compared on equal terms; the sensitivity of the
+# - The scenario of figs 3.12–3.17 read from the figures' axes, and run both in the loop the
+#   thesis designs and on the arm.
+# - A reduced-order observer designed and raced against the full-order one over both
+#   observers' poles, with and without the arm's gravity coupling; the sensitivity of the
 #   low-gain loop to model error, and the observer bias it causes, quantified.

@@ -149,3 +149,31 @@ def test_figures_keep_the_thesis_numbers():
     assert fig3d.axes[0].get_title() == "cf. fig. 3.11: the arm at t = 0, 1, 2 s"
     assert np.allclose(arm_figures.arm_points(POINT, np.zeros(3))[-1], [0.934, 0, 0])
     plt.close("all")
+
+
+def test_polynomial_text():
+    assert loop_studies.polynomial_text(np.poly([-1 + 1j, -1 - 1j]).real) == "λ² + 2λ + 2"
+    assert loop_studies.polynomial_text([1, -2, 2]) == "λ² − 2λ + 2"
+    assert loop_studies.polynomial_text([-1, 0, 3.5, -1], var="s") == "−s³ + 3.5s − 1"
+    assert loop_studies.polynomial_text([2, 1, 0]) == "2λ² + λ" and \
+        loop_studies.polynomial_text([0.0]) == "0"
+    with pytest.raises(ValueError, match="coeffs"):
+        loop_studies.polynomial_text([1.0, np.nan])
+
+
+def test_figures_show_printed_axes_and_box():
+    from matplotlib.patches import Rectangle
+
+    from ftcbook.arm.thesis_scenario import PRINTED_AXES
+    full = full_order_observer(A, B, C, [-5.0, -5.0])
+    run = simulate(POINT, POINT, K, full, Q0, np.zeros((3, 2)), np.zeros(3), t_final=1.0,
+                   n_samples=11)
+    fig = arm_figures.observer_loop_figure(run, t_max=1.0, printed=PRINTED_AXES, reference=run)
+    limits = sorted({line.get_ydata()[0] for line in fig.axes[5].lines if line.get_ls() == ":"})
+    assert limits == [-120, 40] and len(fig.axes[0].lines) == 5   # x, estimate, ref, two limits
+    angles, margin = loop_studies.margin_map(POINT, np.array([10.0, 25.0]), n=9)
+    fig = arm_figures.margin_figure(angles, margin, mark=np.zeros(3), box=[[88, 98], [-116, -97]])
+    (rect,) = [p for p in fig.axes[0].patches if isinstance(p, Rectangle)]
+    assert np.allclose([rect.get_x(), rect.get_y(), rect.get_width(), rect.get_height()],
+                       [88, -116, 10, 19])
+    plt.close("all")

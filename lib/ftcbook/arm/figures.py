@@ -16,11 +16,13 @@ import numpy as np
 from IPython.display import HTML
 from matplotlib import animation
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 from numpy.typing import ArrayLike, NDArray
 
 from ftcbook.arm import kinematics as kin
 from ftcbook.arm.computed_torque import ClosedLoopRun
 from ftcbook.arm.parameters import ArmParameters
+from ftcbook.arm.thesis_scenario import PrintedAxis
 
 _LIMITS = {"xlim": (-0.8, 0.8), "ylim": (-0.8, 0.8), "zlim": (0, 0.9)}
 
@@ -43,9 +45,14 @@ def ik_slice_figure(slice_z0: Mapping[str, Any]) -> Figure:
     return fig
 
 
-def observer_loop_figure(run: ClosedLoopRun, t_max: float = 15.0) -> Figure:
+def observer_loop_figure(run: ClosedLoopRun, t_max: float = 15.0,
+                         printed: Sequence[PrintedAxis] | None = None,
+                         reference: ClosedLoopRun | None = None,
+                         title: str = "Full-order observer in the loop (cf. thesis figs 3.12–3.17)"
+                         ) -> Figure:
     """Angles and rates of the three joints with their estimates: the thesis's figs 3.12–3.17
-    (first ``t_max`` seconds of the run)."""
+    (first ``t_max`` seconds of the run). ``printed``: the thesis's axes (in figure order), drawn
+    as dotted limits; ``reference``: a second run (e.g. the separated design loop), drawn thin."""
     fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True)
     for row, (true, est, unit) in enumerate(((run.q, run.q_hat, "°"),
                                              (run.qd, run.qd_hat, "°/s"))):
@@ -53,30 +60,45 @@ def observer_loop_figure(run: ClosedLoopRun, t_max: float = 15.0) -> Figure:
             ax, x = axes[row, j], j + 1 + 3 * row
             ax.plot(run.t, np.degrees(true[:, j]), label=f"$x_{x}$")
             ax.plot(run.t, np.degrees(est[:, j]), "--", label=f"$x_{x}$ estimate")
+            if reference is not None:
+                ref = (reference.q, reference.qd)[row]
+                ax.plot(reference.t, np.degrees(ref[:, j]), color="k", lw=0.9,
+                        label=f"$x_{x}$, reference run")
+            if printed is not None:
+                for lim in (printed[j + 3 * row].low, printed[j + 3 * row].high):
+                    ax.axhline(lim, color="k", lw=0.8, ls=":")
             ax.set_title(f"fig. 3.{12 + j + 3 * row}: joint {j + 1} "
                          f"{'angle' if row == 0 else 'rate'}", fontsize=9)
             ax.set_ylabel(unit)
             ax.set_xlim(0, t_max)
-            ax.legend(fontsize=8)
+            ax.legend(fontsize=7)
     for ax in axes[1]:
         ax.set_xlabel(f"time (s)  [first {t_max:g} s of {run.t[-1]:g} s shown]")
-    fig.suptitle("Full-order observer in the loop (cf. thesis figs 3.12–3.17)")
+    fig.suptitle(title + ("  (dotted: the printed axis limits)" if printed is not None else ""))
     fig.tight_layout()
     return fig
 
 
 def margin_figure(angles: NDArray[np.float64], margin: NDArray[np.float64],
-                  mark: ArrayLike) -> Figure:
+                  mark: ArrayLike, box: ArrayLike | None = None) -> Figure:
     """Contours of the local stability margin over ``(theta_2, theta_3)``, its zero level in
-    black and a star at the pose ``mark`` (rad)."""
+    black, a star at the pose ``mark`` (rad) and, if given, the rectangle ``box``
+    ``[[theta_2 low, high], [theta_3 low, high]]`` (°): e.g. the targets read from figs
+    3.13–3.14."""
     deg = np.degrees(angles)
     fig, ax = plt.subplots(figsize=(6, 4.5))
     cs = ax.contourf(deg, deg, margin.T, levels=20, cmap="RdBu")
     ax.contour(deg, deg, margin.T, levels=[0], colors="k")
     ax.plot(*np.degrees(np.asarray(mark)[1:]), "k*", ms=12)
+    if box is not None:
+        (a0, a1), (b0, b1) = np.asarray(box, dtype=float)
+        ax.add_patch(Rectangle((a0, b0), a1 - a0, b1 - b0, fill=False, ec="k", lw=1.5))
+        ax.annotate("figs 3.13–3.14", (a0, b0), xytext=(0, -4), textcoords="offset points",
+                    fontsize=8, ha="center", va="top")
     fig.colorbar(cs, label=r"$l_2 + \min s$  (s$^{-2}$)")
     ax.set(xlabel=r"$\theta_2$ (°)", ylabel=r"$\theta_3$ (°)",
-           title="Local stability margin of the thesis loop (black: 0; ★ set-point below)")
+           title="Local stability margin of the thesis loop (black: 0; ★ set-point of Sec. 8)")
+    ax.title.set_fontsize(9)
     return fig
 
 

@@ -41,6 +41,24 @@ def ackermann_by_hand(A: ArrayLike, B: ArrayLike, poles: ArrayLike) -> dict[str,
     return {"Q_c": Qc, "char": char, "K": K}
 
 
+def polynomial_text(coeffs: ArrayLike, var: str = "λ") -> str:
+    """A real polynomial, highest power first, as text: ``[1, 2, 2]`` gives ``λ² + 2λ + 2``
+    (zero terms left out, unit coefficients not written, ``g`` format otherwise)."""
+    c = finite_vector(coeffs, "coeffs")
+    sup = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
+    n, text = len(c) - 1, ""
+    for k, a in enumerate(c):
+        power, mag = n - k, abs(float(a))
+        if mag == 0:
+            continue
+        body = f"{mag:g}" if mag != 1 or power == 0 else ""
+        if power >= 1:
+            body += var + (str(power).translate(sup) if power > 1 else "")
+        sign = "−" if a < 0 else "+"
+        text += (f" {sign} " if text else ("−" if a < 0 else "")) + body
+    return text or "0"
+
+
 def observer_race(arm: ArmParameters, K: ArrayLike, observers: Iterable[LinearObserver],
                   q0: ArrayLike, rate_error: float = 1.0, t_final: float = 10.0,
                   n_samples: int = 1001) -> dict[str, ClosedLoopRun]:
