@@ -46,6 +46,7 @@
 import numpy as np
 from scipy.linalg import expm
 
+from ftcbook import rigor
 from ftcbook.book.claims import ClaimsTable
 from ftcbook.book.manifest import read_json
 from ftcbook.book.tables import show_table
@@ -59,6 +60,7 @@ from ftcbook.ncs import printed as pr
 claims = ClaimsTable("paper")
 claim = claims.add
 rng = np.random.default_rng(5)
+rigorous = []   # (claim, float 1 − ρ, Verdict) for the table of rigorous verdicts at the end
 
 # %% [markdown]
 # # Part I — the example as printed
@@ -239,7 +241,10 @@ claim("a decoupled residual exists (the algorithm does not stop at Step 2)", "Se
 # The paper's gain is $F = \left[\begin{smallmatrix}20.41 & 19.41\\ 19.41 & 20.41
 # \end{smallmatrix}\right]$ with $L = \left[\begin{smallmatrix}1 & 1\\ 1 & 1\end{smallmatrix}
 # \right]$. $L = \Phi - FC\Phi^{-1}$ involves only $\Phi$, so it is the same under both readings;
-# the Lemma 2 quantities are those of the entry-wise plant:
+# the Lemma 2 quantities are those of the entry-wise plant. Whether a discrete observer is
+# stable is decided twice: by numpy's eigenvalues and, exactly, by `rigor.prove_schur_stable`,
+# which runs the Schur–Cohn test on the characteristic polynomial of the float matrix in
+# rationals (an Arb eigenvalue enclosure cross-checks it and bounds $1 - \rho$):
 
 # %%
 L_paper = no.observer_matrix(Phi, C, ex.F_PAPER, tau)
@@ -247,12 +252,15 @@ eig_paper = np.sort(np.linalg.eigvals(L_paper).real)
 res_paper = es.lemma2_residuals(Phi, C, Gd, tau, ex.F_PAPER, Q)
 print("L = Phi - F C Phi^-1 =", np.round(L_paper, 5).tolist(), "  eigenvalues:", eig_paper)
 print("Lemma 2 quantities:", {k: f"{v:.1e}" for k, v in res_paper.items()})
+sc_paper = rigor.prove_schur_stable(L_paper)
+rigorous.append(("ρ(L) < 1, published F", 1 - np.abs(eig_paper).max(), sc_paper))
 claim("L = Φ − F C Φ^{−1} (with C = I)", "Sec. 5, Step 2", "[[1, 1], [1, 1]]",
       pr.as_text(np.round(L_paper, 4)), "holds", evidence=np.max(np.abs(L_paper - 1.0)) < 1e-4
       and res_paper["H L"] < 1e-10 and res_paper["H Gamma_d"] < 1e-12)
 claim("the observer designed in Step 2 is a valid (stable) observer", "Sec. 5", "implied",
       f"eig(L) = {{{eig_paper[0]:.0e}, {eig_paper[1]:.4f}}}: an unstable mode at "
-      f"{eig_paper[1]:.4f}", "fails", evidence=eig_paper[1] > 1 and abs(eig_paper[0]) < 1e-10)
+      f"{eig_paper[1]:.4f}", f"fails; refuted exactly (1 − ρ ≤ {sc_paper.bounds[1]:.4f})",
+      evidence=eig_paper[1] > 1 and abs(eig_paper[0]) < 1e-10 and sc_paper.refuted)
 
 # %% [markdown]
 # The arithmetic is right and so is the decoupling: $[1, -1]$ is a left eigenvector of $L$ for 0.
@@ -440,11 +448,15 @@ L_ct = no.observer_matrix(Phi, C, study.plain_pole_placement(Phi, C, tau, [0.0, 
 eig_ct = np.sort(np.linalg.eigvals(L_ct).real)
 print("ct.place: eig(L) =", np.round(eig_ct, 6), f" |H L| = {np.linalg.norm(Q @ C @ L_ct):.3f}")
 assert np.allclose(eig_ct, [0.0, 0.3], atol=1e-8) and np.linalg.norm(Q @ C @ L_ct) > 1e-3
+sc_new, sc_ct = (rigor.prove_schur_stable(M) for M in (L_new, L_ct))
+rigorous += [("ρ(L) < 1, corrected F", 1 - np.abs(eig_new).max(), sc_new),
+             ("ρ(L) < 1, python-control place", 1 - np.abs(eig_ct).max(), sc_ct)]
 claims.target("a decoupling F with a stable observer", "book's corrected design (free "
               "eigenvalue 0.3)", f"F = {np.round(F_new, 3).tolist()}, eig(L) = "
               f"{{{eig_new[0]:.0e}, {eig_new[1]:.4f}}}, |HL| = "
-              f"{np.linalg.norm(Q @ C @ L_new):.0e}", "met",
-              evidence=np.allclose(eig_new, [0.0, 0.3], atol=1e-10)
+              f"{np.linalg.norm(Q @ C @ L_new):.0e}",
+              f"met; ρ(L) < 1 proved exactly (1 − ρ ≥ {sc_new.bounds[0]:.4f})",
+              evidence=np.allclose(eig_new, [0.0, 0.3], atol=1e-10) and sc_new.proved
               and np.allclose(h0, [1.0, -1.0], atol=1e-10)
               and np.linalg.norm(Q @ C @ L_new) < 1e-10)
 
@@ -501,6 +513,9 @@ claim("G_rf(z) ≠ 0", "eq. (12), Step 3 (alternative)", "≠ 0",
 
 # %%
 Kc = ex.stabilising_feedback(plant, [0.5, 0.6])
+loop = plant.Phi - plant.Gamma @ Kc   # the state-feedback loop, proved Schur stable
+sc_loop = rigor.prove_schur_stable(loop)
+rigorous.append(("ρ(Φ − ΓK_c) < 1", 1 - np.abs(np.linalg.eigvals(loop)).max(), sc_loop))
 runs = study.unstable_mode(plant, {"paper F": ex.F_PAPER, "corrected F": F_new}, Q, tau, Kc,
                            rng.uniform(-1.0, 1.0, (25, 1)))
 fig = figures.estimation_error_figure(runs)
@@ -511,7 +526,7 @@ max_r = max(np.abs(sim.r).max() / max(1.0, np.abs(sim.y).max()) for sim in runs.
 print(f"paper F: |e| grows by {growth:.3f} per step, |e(24)| = {e_paper[-1]:.2e}; corrected: "
       f"max |e| = {e_new.max():.1f} (bounded, driven by d); max |r|/max|y| = {max_r:.1e}")
 assert abs(growth - 2.0) < 0.05 and e_new.max() < 100 and e_paper[-1] > 1e6
-assert max_r < 1e-9
+assert max_r < 1e-9 and sc_loop.proved
 
 # %% [markdown]
 # With the published gain the estimation error doubles every sample (the mode at 2), and because
@@ -534,7 +549,11 @@ assert max_r < 1e-9
 # of standard deviation 0.01 and an actuator fault from sample 20, and compares the simulated
 # error with a direct iteration of (7). It also takes the largest spectral radius over all
 # products of six $L_\tau$ (to the power $1/6$), and the residual of the same run without fault
-# and noise. A delay beyond the designed range must be refused:
+# and noise. Each $L_\tau$ is, in addition, proved Schur stable in exact arithmetic. That is
+# necessary for the switched error to contract but not sufficient in general (switching between
+# stable matrices can diverge); here the common left eigenvector and the common range make the
+# products contract, which the joint bound measures in floating point. A delay beyond the
+# designed range must be refused:
 
 # %%
 tv = study.switched_delay(plant, Q, Kc, rng, steps=40, delays=(0, 1, 2))
@@ -548,11 +567,17 @@ except ValueError as err:
     assert "exceeds the bound" in str(err)
 else:
     raise AssertionError("a delay beyond the designed gains was accepted")
+L_tau = {t: no.observer_matrix(plant.Phi, plant.C, F_t, t) for t, F_t in tv["gains"].items()}
+rigorous += [(f"ρ(L_τ) < 1, τ = {t}", 1 - np.abs(np.linalg.eigvals(M)).max(),
+              rigor.prove_schur_stable(M)) for t, M in L_tau.items()]
+sc_tau = [v for w, _, v in rigorous if w.startswith("ρ(L_τ)")]
 claims.target("decoupling under a time-varying bounded delay", "book's extension (the paper "
               "assumes τ constant)", f"τ_k ∈ {{0, 1, 2}} random: r = 0 to "
               f"{tv['max |r| fault-free']:.0e}, switched error contracts (ρ^(1/6) = "
-              f"{tv['rho6']:.2f}), (7) matches the simulation to {tv['mismatch']:.0e}", "met",
+              f"{tv['rho6']:.2f}), (7) matches the simulation to {tv['mismatch']:.0e}",
+              f"met; each of the {len(sc_tau)} L_τ proved Schur stable",
               evidence=tv["mismatch"] < 1e-10 and tv["rho6"] < 0.31
+              and len(sc_tau) == 3 and all(v.proved for v in sc_tau)
               and tv["max |r| fault-free"] < 1e-9)
 
 # %% [markdown]
@@ -703,6 +728,24 @@ claims.expect(19, 4)
 claims.show()
 
 # %% [markdown]
+# The stability statements above rest on exact verdicts. The table lists, for every observer
+# and loop the chapter designs or checks, the floating-point distance $1 - \rho$ of its
+# spectrum from the unit circle, the exact verdict, the proved lower bound of $1 - \rho$ (the
+# margin; negative when the claim is refuted) and the seconds the proof took. The published
+# gain is the only one refuted; the gain python-control places is stable too, its fault being
+# the eigenvector, not the spectrum. The switched products of Section 7 are not in the table:
+# their bound $\rho^{1/6}$ is a floating-point maximum over products, not a proved one.
+
+# %%
+rig_rows = [{"claim": what, "float 1 − ρ": float(val), "rigorous verdict": v.row()["verdict"],
+             "proved margin": v.row()["lower"], "seconds": v.row()["seconds"]}
+            for what, val, v in rigorous]
+show_table(rig_rows, fmt={"float 1 − ρ": ".4g", "proved margin": ".4g", "seconds": ".1e"})
+assert [w for w, _, v in rigorous if not v.proved] == ["ρ(L) < 1, published F"]
+assert all(v.status != "undecided" for _, _, v in rigorous)
+print(f"{len(rigorous)} rigorous checks, {sum(v.seconds for *_, v in rigorous):.3f} s in all")
+
+# %% [markdown]
 # ## What this chapter adds to the source
 #
 # - The example run on its printed structure under both readings of the sampling: the printed
@@ -717,6 +760,9 @@ claims.show()
 #   estimate diverges while the residual stays decoupled.
 # - A corrected alternative: an exactly sampled plant on which the paper's steps work, and a gain
 #   with all free eigenvalues inside the unit circle and the same residual.
+# - The stability of every observer and loop decided in exact arithmetic (Schur–Cohn on the
+#   exact characteristic polynomial): the published gain refuted, the corrected gain, the
+#   per-delay gains and the state-feedback loop proved, with their margins.
 # - Step 1 and Step 2 of the algorithm as a null-space computation and a reduced pole placement,
 #   for any system, with clear errors when Lemma 2 cannot be met; two gaps in Lemma 2 as printed
 #   (the summed condition for $\tau \ge 2$, and case 2) shown with counterexamples.

@@ -31,13 +31,16 @@
 # %%
 import numpy as np
 
+from ftcbook import rigor
 from ftcbook.book.claims import ClaimsTable
 from ftcbook.book.tables import show_table
+from ftcbook.rigor.chapter_checks import impose_output_equality, prove_observer_inequality
 from ftcbook.smc import figures, narratives, study
 from ftcbook.smc import lyapunov_sdp as sdp
 from ftcbook.smc.fault_matrix import ThesisExample
 
 claims = ClaimsTable("thesis")
+rigorous = []   # (claim, float value, Verdict) for the table of rigorous verdicts at the end
 ex = ThesisExample()
 tsm = ex.tsm
 
@@ -112,21 +115,39 @@ assert tsm.reaching_time(1.2) < T_reach < 2.0 and np.isfinite(T_slide)
 # The update law printed for the example, (4.38), is $\dot{\hat\theta} = g\,u\,(2\tilde x_1 +
 # 3\tilde x_2)$ (the OCR loses the tildes; with $x$ itself the law could not converge), so the
 # output matrix is $C = [2\ 3] = E^\top P$.
+#
+# Both error matrices are checked twice below: by numpy's eigenvalues, and without any rounding
+# by `rigor.prove_hurwitz`, which forms the characteristic polynomial of the float matrix in
+# exact rationals and runs the Routh test on it (Arb eigenvalue enclosures cross-check the
+# result). The margin it reports is a rational proved to lie below $-\max\operatorname{Re}
+# \lambda$, so "converges" becomes a statement about the very matrix the chapter computed.
 
 # %%
 eig_do = np.sort(np.linalg.eigvals(ex.disturbance_observer().error_matrix).real)
 eig_fo = np.linalg.eigvals(ex.A - ex.L @ ex.C)
 print("A_o - K D eigenvalues:", eig_do.round(4), f"(slowest time constant {-1 / eig_do[-1]:.1f} s)")
 print("A - L C eigenvalues:", np.sort(eig_fo.real).round(4))
+hz_do = rigor.prove_hurwitz(ex.disturbance_observer().error_matrix)
+hz_fo = rigor.prove_hurwitz(ex.A - ex.L @ ex.C)
+rigorous += [("A_o − KD Hurwitz", -eig_do.max(), hz_do),
+             ("A − LC Hurwitz (printed L)", -eig_fo.real.max(), hz_fo)]
 claims.add("disturbance observer converges", "eqs. 4.13–4.15, 4.36", "stated",
-           f"A_o − KD Hurwitz, eigenvalues {eig_do[0]:.3f}, {eig_do[1]:.4f}", "holds, slowly",
-           evidence=eig_do.max() < 0 and eig_fo.real.max() < 0)
+           f"A_o − KD Hurwitz, eigenvalues {eig_do[0]:.3f}, {eig_do[1]:.4f}", "holds, slowly; "
+           f"proved exactly (−max Re λ ≥ {hz_do.bounds[0]:.4f}, A − LC too)",
+           evidence=eig_do.max() < 0 and eig_fo.real.max() < 0 and hz_do.proved and hz_fo.proved)
 
 # %% [markdown]
 # ## 3. Assumption 1 and the inequality (4.22), checked
 #
 # The thesis prints $P = \begin{bmatrix}1&2\\2&3\end{bmatrix}$, $L = [2\ 0.3]^\top$ (4.37) and says
 # that $PLC - PA - \tfrac12PP - 2I - \tfrac12PEE^\top P$ has eigenvalues $-3.3133$ and $-0.2867$.
+#
+# Definiteness is also decided exactly. Symmetric elimination without pivoting on the rational
+# entries of $P$ meets only positive pivots precisely when $P \succ 0$; the first pivot that is
+# not positive comes with a vector $x$ for which $x^\top Px$ equals that pivot, an exact
+# witness against definiteness. The matrix of (4.22) is assembled in rationals
+# (`prove_observer_inequality`) before its sign is decided, so the thesis's arithmetic, $M \prec
+# 0$, is confirmed without the rounding of its own evaluation.
 
 # %%
 P_thesis = np.array([[1.0, 2.0], [2.0, 3.0]])
@@ -134,13 +155,19 @@ c_thesis = 2.0   # the printed "2I" = (δf² + δu²δg²)/2
 M = sdp.observer_matrix(P_thesis, ex.L, ex.A, ex.E, ex.C, c_thesis)
 eig_M, eig_P = np.sort(np.linalg.eigvals(M).real), np.linalg.eigvalsh(P_thesis)
 residual = sdp.verify(P_thesis, ex.E, ex.C)["residual_PE_C"]
+pd_thesis = rigor.prove_positive_definite(P_thesis)   # exact LDLᵀ: refuted with a witness
+nd_M = prove_observer_inequality(P_thesis, ex.L, ex.A, ex.E, ex.C, c_thesis, sign=-1)
+x_w, q_w = pd_thesis.witness["vector"], pd_thesis.witness["quadratic"]
+rigorous += [("printed P ≻ 0", eig_P.min(), pd_thesis), ("printed M ≺ 0", -eig_M.max(), nd_M)]
 print("eig M =", eig_M.round(4), " eig P =", eig_P.round(4), f" |PE - C^T| = {residual}")
 claims.add("eigenvalues of the (4.22) matrix", "p. 73", "−3.3133, −0.2867",
-           f"{eig_M[0]:.4f}, {eig_M[1]:.4f} (with C = [2 3], A as printed)", "holds (arithmetic)",
-           evidence=np.allclose(eig_M, [-3.3133, -0.2867], atol=5e-5))
+           f"{eig_M[0]:.4f}, {eig_M[1]:.4f} (with C = [2 3], A as printed)", "holds (arithmetic); "
+           f"M ≺ 0 proved exactly (λ_max ≤ −{nd_M.bounds[0]:.4f})",
+           evidence=np.allclose(eig_M, [-3.3133, -0.2867], atol=5e-5) and nd_M.proved)
 claims.add("P = [[1, 2], [2, 3]] is positive definite", "eqs. 4.17, 4.37", "assumed",
            f"eigenvalues {eig_P[0]:.4f}, {eig_P[1]:.4f}; det = {np.linalg.det(P_thesis):.0f}",
-           "does not hold", evidence=eig_P.min() < 0)
+           f"does not hold; refuted exactly (xᵀPx = {q_w} at x = ({', '.join(map(str, x_w))}))",
+           evidence=eig_P.min() < 0 and pd_thesis.refuted and q_w < 0)
 claims.add("P E = Cᵀ", "eq. 4.17", "assumed",
            f"max |P E − Cᵀ| = {residual:g} with C = {ex.C.ravel().tolist()} (the C of 4.38)",
            "holds", evidence=residual == 0)
@@ -204,10 +231,47 @@ bound = -np.linalg.eigvalsh(0.5 * (M + M.T))   # the range of −ẽᵀMẽ / |�
 claims.add("sign of the condition", "eq. 4.22", "M ≺ 0",
            f"the printed M ≺ 0 makes the bound −ẽᵀMẽ of (4.22) lie in [{bound.min():.4f}, "
            f"{bound.max():.4f}]·|ẽ|², positive: V may grow; the proof needs sym(M) ≻ 0",
-           "sign slip", evidence=bound.min() > 0)
+           "sign slip (M ≺ 0 proved exactly)", evidence=bound.min() > 0 and nd_M.proved)
 claims.add("range of δ bounds certified", "eq. 4.22", "c = 2", f"c ≤ {cmax.c:.4f} (|Θu| ≤ "
            f"{du_max:.2f} with δg = 0.5); {cmax_L.c:.4f} with the printed L", "much narrower",
            evidence=cmax.c < c_thesis and cmax_L.c <= cmax.c + 1e-6)
+
+# %% [markdown]
+# **The certificates in exact arithmetic.** A numpy eigenvalue is itself rounded, and the LMI
+# margin of 10⁻⁴ that `max_certified_c` asks for is not far above the solver's tolerance. So
+# each certificate is decided again on exact rationals: the solver meets $PE = C^\top$ only to
+# about 10⁻¹³, and the proof of (4.19) uses it as an identity, so its row and column of $P$ are
+# first set to $C$ exactly (`impose_output_equality`); then $P \succ 0$ and, for the two
+# gains, $\mathrm{sym}(M) \succ 0$ with $M$ of (4.22) assembled without rounding, are decided by
+# an exact LDLᵀ, together with the Hurwitz property of the designed $A - LC$.
+
+# %%
+exact = {}
+for name, cert in (("Assumption 1", a1), ("max c, designed L", cmax), ("max c, printed L", cmax_L)):
+    P_bar = impose_output_equality(cert.P, ex.E, ex.C)
+    exact[f"P ≻ 0 ({name})"] = (cert.min_eig_P, rigor.prove_positive_definite(P_bar))
+    if cert.L is not None:
+        exact[f"sym(M) ≻ 0 ({name})"] = (cert.min_eig_M, prove_observer_inequality(
+            P_bar, cert.L, ex.A, ex.E, ex.C, cert.c))
+hz_sdp = rigor.prove_hurwitz(ex.A - cmax.L @ ex.C)
+exact["A − LC Hurwitz (designed L)"] = (-np.linalg.eigvals(ex.A - cmax.L @ ex.C).real.max(),
+                                        hz_sdp)
+rigorous += [(k, f, v) for k, (f, v) in exact.items()]
+lo_P = min(v.bounds[0] for k, (_, v) in exact.items() if k.startswith("P"))
+lo_M = min(v.bounds[0] for k, (_, v) in exact.items() if k.startswith("sym"))
+print({k: str(v) for k, (_, v) in exact.items()})
+claims.target("every SDP certificate is proved in exact arithmetic", "issue 19",
+              f"with P E = Cᵀ imposed exactly: λ_min(P) ≥ {lo_P:.4f}, λ_min(sym M) ≥ {lo_M:.2e} "
+              f"over {len(exact) - 1} matrices; designed A − LC Hurwitz", "met (proved)",
+              evidence=all(v.proved for _, v in exact.values()) and lo_M > 0)
+
+# %% [markdown]
+# Imposing the equality moves $P$ by no more than the solver's residual, and every certificate
+# survives it: the positive definiteness with a wide margin, the inequality (4.22) with the
+# margin of 10⁻⁴ that the program demanded, now as a proved rational bound rather than a
+# rounded eigenvalue. What stays unproved is the negative side: that *no* $P, L$ reaches a
+# positive margin at $c = 2$ rests on the solver's status, and turning it into a proof would
+# need an exactly checked dual certificate of the program.
 
 # %% [markdown]
 # ## 4. The example of Sec. 4.5 reproduced
@@ -523,8 +587,27 @@ claims.add("V̇ = 0 only when e = 0", "below eq. 4.12, p. 65", "stated",
 # rows of each it produces, so a row lost to a skipped branch is an error, not a shorter table.
 
 # %%
-claims.expect(22, 3)
+claims.expect(22, 4)
 claims.show()
+
+# %% [markdown]
+# The rigorous verdicts behind the rows that say "proved exactly" or "refuted exactly": the
+# floating-point value the chapter computed, the exact verdict, the proved lower bound of the
+# measure (the margin; negative for a refuted claim) and the time each proof took. The float
+# value and the proved margin measure the same quantity (a smallest eigenvalue, or the distance
+# of the spectrum from the imaginary axis), so the two columns should agree to rounding; where
+# they do, the floating-point check was right, and the verdict column says that it is now also
+# proved. No check here is undecided: every matrix is small and its entries are exact binary
+# fractions, so exact elimination settles each one in milliseconds.
+
+# %%
+rig_rows = [{"claim": what, "float value": float(val), "rigorous verdict": v.row()["verdict"],
+             "proved margin": v.row()["lower"], "measure": v.row()["measure"],
+             "seconds": v.row()["seconds"]} for what, val, v in rigorous]
+show_table(rig_rows, fmt={"float value": ".4g", "proved margin": ".4g", "seconds": ".1e"})
+assert all(v.status != "undecided" for _, _, v in rigorous)
+assert [w for w, _, v in rigorous if not v.proved] == ["printed P ≻ 0"]   # refuted, above
+print(f"{len(rigorous)} rigorous checks, {sum(v.seconds for *_, v in rigorous):.3f} s in all")
 
 # %% [markdown]
 # ## What this chapter adds to the source
@@ -545,3 +628,7 @@ claims.show()
 # - "$\dot V = 0$ only when $e = 0$" refuted by computation: $\dot V$ vanishes on the whole
 #   sliding manifold (and on $e_2 = 0$, through the guard), so the convergence of $e$ rests on the
 #   sliding phase, not on $V$.
+# - Every certificate re-decided in exact arithmetic: the printed $P$ refuted by a rational
+#   witness, the thesis's $M \prec 0$ confirmed, the SDP's $P \succ 0$ and
+#   $\mathrm{sym}(M) \succ 0$ proved with $PE = C^\top$ imposed exactly, and every observer
+#   error matrix proved Hurwitz; the table above gives the margins and the seconds.
