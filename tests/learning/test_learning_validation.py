@@ -11,7 +11,9 @@ import numpy as np
 
 from ftcbook.arm.parameters import irb120_point_mass
 from ftcbook.book.probes import bad_calls, validation_tests
+from ftcbook.learning import batch, study, verdicts
 from ftcbook.learning import feedback_error_learning as fel
+from ftcbook.learning import sensitivity as sn
 from ftcbook.learning import yardsticks as ys
 from ftcbook.learning.cmac import CMAC
 
@@ -23,6 +25,9 @@ NET = CMAC(0.0, REF.duration, 50, 4)
 CONTROLLER = fel.FBEController(fel.unit_mass(), REF, NET, 3.5, 3.5, 0.5)
 PASS = CONTROLLER.run_pass(train=False)
 OMEGA = np.linspace(0.0, 10.0, 21)
+SMALL = study.Setup(duration=2.0, period=2.0, levels=60, t_step=1.0)
+LIMITED = fel.PassResult(REF.y, np.ones(REF.n_steps), 0.4 * np.ones(REF.n_steps))
+OURS = sn.Reading("", "", SMALL, verdicts.Passes())
 
 CASES = [
     (CMAC, {"low": [0.0, -1.0], "high": [1.0, 1.0], "levels": 10, "n_tilings": 4},
@@ -65,6 +70,16 @@ CASES = [
      {"kp": "positive", "kv": "nonnegative", "omega": "values"}),
     (ys.sign_change, {"kp": 3.5, "kv": 1.0, "omega": OMEGA},
      {"kp": "positive", "kv": "nonnegative", "omega": "values"}),
+    (batch.learn_many, {"controllers": [CONTROLLER], "n_iterations": 1, "y0s": [[0.0, 0.0]]},
+     {"n_iterations": "count"}),
+    (REF.with_step, {"t_step": 1.0, "jump": 0.5, "impulse": True}, {"jump": "real"}),
+    (SMALL.case, {"role": "step"}, {"role": "name"}),
+    (study.feedback_ratio, {"result": LIMITED, "reference": REF, "lo": 0.0, "hi": 1.0},
+     {"result": "name", "reference": "name", "lo": "real", "hi": "real"}),
+    (verdicts.Passes, {"fig46": 8, "fig411": 50}, {"fig46": "count", "fig411": "count"}),
+    (sn.role_key, {"setup": SMALL, "role": "matched"}, {"role": "name"}),
+    (sn.train, {"reads": [OURS], "roles": ["matched"], "n_iterations": 1},
+     {"n_iterations": "count"}),
 ]
 PROBES = [p for fn, good, kinds in CASES for p in bad_calls(fn, good, kinds)]
 GAPS: dict[str, str] = {}  # probe -> why it is not refused clearly yet (issue 15): none left

@@ -52,12 +52,17 @@ class Plant:
     accel: Callable[[float, float, float], float]
     inverse: Callable[[ArrayLike, ArrayLike, ArrayLike], NDArray[np.float64]]
     params: dict[str, float] = field(default_factory=dict)
+    vector_accel: Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+                           NDArray[np.float64]] | None = None
+    """``accel`` on arrays of states and inputs, for many loops at once
+    (:func:`ftcbook.learning.batch.learn_many`); None if the plant has none."""
 
 
 def unit_mass() -> Plant:
     """The unit mass driven by a force ``x`` along a line, eq. (4.8) of the thesis."""
     return Plant("unit mass", lambda p, v, x: x,
-                 lambda p, v, a: np.asarray(a, dtype=float) + 0.0 * np.asarray(p))
+                 lambda p, v, a: np.asarray(a, dtype=float) + 0.0 * np.asarray(p),
+                 vector_accel=lambda p, v, x: x)
 
 
 def pendulum(inertia: float, gravity_torque: float, friction: float = 0.0,
@@ -80,7 +85,12 @@ def pendulum(inertia: float, gravity_torque: float, friction: float = 0.0,
     def inverse(p: ArrayLike, v: ArrayLike, a: ArrayLike) -> NDArray[np.float64]:
         return m * np.asarray(a, float) + b * np.asarray(v, float) + g * np.cos(p)
 
-    return Plant(name, accel, inverse, {"inertia": m, "gravity_torque": g, "friction": b})
+    def vector_accel(p: NDArray[np.float64], v: NDArray[np.float64],
+                     x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return (x - b * v - g * np.cos(p)) / m
+
+    return Plant(name, accel, inverse, {"inertia": m, "gravity_torque": g, "friction": b},
+                 vector_accel)
 
 
 def arm_joint(arm: object, friction: float = 0.0) -> Plant:
@@ -142,14 +152,29 @@ class Reference:
         """``(p_d, v_d, a_d)`` at each step: fig. 4.5a's CMAC input (``v_d`` is not repeated)."""
         return np.column_stack([self.y[:-1], self.ydot[:, 1]])
 
-    def with_step(self, t_step: float, jump: float) -> Reference:
+    def with_step(self, t_step: float, jump: float, impulse: bool = False) -> Reference:
         """The same reference with ``p_d`` raised by ``jump`` from ``t_step`` on (a
-        discontinuity; the velocity reference is left unchanged, as it cannot show a step)."""
+        discontinuity, Sec. 4.10).
+
+        By default the velocity reference is left unchanged (it cannot show a step). With
+        ``impulse`` the velocity carries the step as Euler sees it: ``v_d`` gains ``jump / h``
+        on the last step before ``t_step`` (and ``a_d`` the matching pair ``± jump / h^2``), so
+        ``y_d[k+1] = y_d[k] + h y_d'[k]`` still holds wherever it held before.
+        """
         if not (0 < t_step < self.duration):
             raise ValueError(f"t_step must lie inside (0, {self.duration}); got {t_step!r}")
-        y = self.y.copy()
-        y[np.arange(y.shape[0]) * self.h >= t_step - 1e-12, 0] += jump
-        return Reference(self.h, y, self.ydot)
+        if not np.isfinite(jump):
+            raise ValueError(f"jump must be finite; got {jump!r}")
+        y, ydot = self.y.copy(), self.ydot.copy()
+        k0 = int(np.argmax(np.arange(y.shape[0]) * self.h >= t_step - 1e-12))
+        y[k0:, 0] += jump
+        if impulse:
+            y[k0 - 1, 1] += jump / self.h
+            ydot[k0 - 1, 0] += jump / self.h
+            if k0 >= 2:
+                ydot[k0 - 2, 1] += jump / self.h ** 2
+            ydot[k0 - 1, 1] -= jump / self.h ** 2
+        return Reference(self.h, y, ydot)
 
 
 def reference_from_positions(p: ArrayLike, h: float) -> Reference:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ftcbook.book.checks import finite, instance
 from ftcbook.learning import feedback_error_learning as fel
 from ftcbook.learning.cmac import CMAC
 
@@ -27,7 +28,9 @@ class Setup:
     ``levels`` and ``n_a`` shape the time-input CMAC over one pass, ``state_levels`` the
     3-input CMAC of fig. 4.5a; ``alpha`` is the rate of eq. (4.7), ``k = k_p = k_v`` the gains of
     eq. (4.9), ``beta`` the output-limiting rate; the reference steps by ``jump`` at ``t_step``
-    and a mismatched start is ``y_d(0) + mismatch``.
+    (with ``impulse``, the desired velocity carries the step, see
+    :meth:`~ftcbook.learning.feedback_error_learning.Reference.with_step`) and a mismatched start
+    is ``y_d(0) + mismatch``.
     """
 
     h: float = 0.01
@@ -42,6 +45,10 @@ class Setup:
     t_step: float = 6.0
     jump: float = 0.5
     mismatch: tuple[float, float] = (0.5, 0.0)
+    impulse: bool = False
+
+    ROLES = ("matched", "mismatch", "step", "limited", "limited_low")
+    """The five cases of figs 4.6–4.11, in the order of :meth:`cases`."""
 
     def __post_init__(self) -> None:
         for label in ("h", "duration", "period"):
@@ -64,7 +71,18 @@ class Setup:
 
     def step_reference(self) -> fel.Reference:
         """The sine reference with ``p_d`` raised by ``jump`` from ``t_step`` on."""
-        return self.reference().with_step(self.t_step, self.jump)
+        return self.reference().with_step(self.t_step, self.jump, self.impulse)
+
+    def away(self) -> tuple[float, float]:
+        """The stretch ``[lo, hi)`` away from both mismatch points: the longer of
+        ``[2, t_step - 1)`` and ``[t_step + 3, duration)`` (the position needs seconds to climb
+        onto a stepped reference under the weak printed gains)."""
+        before, after = (2.0, self.t_step - 1.0), (self.t_step + 3.0, self.duration)
+        best = before if before[1] - before[0] >= after[1] - after[0] else after
+        if best[1] <= best[0]:
+            raise ValueError(f"no stretch away from the start and the step at t_step = "
+                             f"{self.t_step} in a pass of {self.duration} s")
+        return best
 
     def controller(self, reference: fel.Reference, *, beta: float = 0.0, inputs: str = "time",
                    plant: fel.Plant | None = None, kp: float | None = None,
@@ -82,19 +100,33 @@ class Setup:
                                  self.k if kp is None else kp, self.k if kv is None else kv,
                                  self.alpha, limit_rate=beta, inputs=inputs)
 
+    def case(self, role: str) -> tuple[fel.FBEController, NDArray[np.float64] | None]:
+        """One of the :attr:`ROLES`: a fresh controller and its starting state (None: y_d(0)).
+
+        ``limited`` trains with output limiting at ``beta``, ``limited_low`` at ``beta / 10``;
+        both have the step and the wrong start.
+        """
+        if role not in self.ROLES:
+            raise ValueError(f"role must be one of {self.ROLES}; got {role!r}")
+        ref = self.reference()
+        wrong = ref.y[0] + np.asarray(self.mismatch, dtype=float)
+        if role in ("matched", "mismatch"):
+            return self.controller(ref), (None if role == "matched" else wrong)
+        step = self.step_reference()
+        if role == "step":
+            return self.controller(step), None
+        return self.controller(step, beta=self.beta / (10 if role == "limited_low" else 1)), wrong
+
+    def case_names(self) -> dict[str, str]:
+        """Role -> the case's display name (the keys of :meth:`cases`)."""
+        return dict(zip(self.ROLES, ("y(0) = y_d(0)", "starting mismatch", "reference step",
+                                     f"step + mismatch, limiting β = {self.beta:g}",
+                                     f"step + mismatch, limiting β = {self.beta / 10:g}"),
+                        strict=True))
+
     def cases(self) -> dict[str, tuple[fel.FBEController, NDArray[np.float64] | None]]:
         """The five cases of figs 4.6–4.11: name -> (controller, starting state or None)."""
-        ref, step = self.reference(), self.step_reference()
-        wrong = ref.y[0] + np.asarray(self.mismatch, dtype=float)
-        return {
-            "y(0) = y_d(0)": (self.controller(ref), None),
-            "starting mismatch": (self.controller(ref), wrong),
-            "reference step": (self.controller(step), None),
-            f"step + mismatch, limiting β = {self.beta:g}": (
-                self.controller(step, beta=self.beta), wrong),
-            f"step + mismatch, limiting β = {self.beta / 10:g}": (
-                self.controller(step, beta=self.beta / 10), wrong),
-        }
+        return {name: self.case(role) for role, name in self.case_names().items()}
 
 
 def update_reach(cmac: CMAC, u: float, n_grid: int = 601) -> tuple[float, float, float]:
@@ -178,6 +210,22 @@ def feedback_share(result: fel.PassResult) -> float:
     return float(np.sqrt(np.mean(result.x_q ** 2) / np.mean((result.x_a + result.x_q) ** 2)))
 
 
+def feedback_ratio(result: fel.PassResult, reference: fel.Reference, lo: float,
+                   hi: float) -> float:
+    """Least-squares slope of ``x_q`` on ``x_a`` over the steps with ``lo <= t < hi``.
+
+    Where eq. (4.7) and output limiting balance, ``alpha x_q = beta x_a`` (Sec. 4.11), so the
+    slope is ``beta / alpha``: the feedback effort the feed-forward never takes over.
+    """
+    instance(result, fel.PassResult, "result")
+    instance(reference, fel.Reference, "reference")
+    m = _window(reference.t, finite(lo, "lo"), finite(hi, "hi"))
+    xa, xq = result.x_a[m], result.x_q[m]
+    if xa.size == 0 or not np.any(xa):
+        raise ValueError(f"the window [{lo}, {hi}) holds no step with x_a != 0")
+    return float(np.dot(xa, xq) / np.dot(xa, xa))
+
+
 @dataclass(frozen=True)
 class Overtraining:
     """Measures of over-training at the mismatch points (Sec. 4.10), each ``pass -> value``.
@@ -224,7 +272,8 @@ def overtraining(mismatch: fel.LearningCurve, step: fel.LearningCurve,
 class Limiting:
     """Output limiting at one rate (Sec. 4.11): peak ``|x_a|`` and RMS position error at an
     early and the last pass, the re-acquisition time after the step (inf: never within the
-    tolerance) and the RMS error away from the mismatch points, ``2 s <= t < t_step - 1``."""
+    tolerance) and the RMS error away from the mismatch points (by default
+    ``2 s <= t < t_step - 1``, see :meth:`Setup.away`)."""
 
     early: int
     last: int
@@ -254,14 +303,19 @@ class Limiting:
 
 
 def limiting(curve: fel.LearningCurve, step_reference: fel.Reference, t_step: float,
-             early: int = 50, tol: float = 0.1) -> Limiting:
-    """:class:`Limiting` of a learning curve that kept snapshots of its last pass."""
+             early: int = 50, tol: float = 0.1,
+             away: tuple[float, float] | None = None) -> Limiting:
+    """:class:`Limiting` of a learning curve that kept snapshots of its last pass; ``away`` is
+    the window of the bias (default ``[2, t_step - 1)``)."""
     last = len(curve.rms_error)
     end = curve.snapshots[last]
+    lo, hi = (2.0, t_step - 1.0) if away is None else away
+    if not hi > lo:
+        raise ValueError(f"away must be a non-empty window (lo, hi); got {(lo, hi)}")
     return Limiting(early, last, (curve.peak_xa[early - 1], curve.peak_xa[-1]),
                     (curve.rms_error[early - 1], curve.rms_error[-1]),
                     recovery_time(end, step_reference, t_step, tol),
-                    position_rms(end, step_reference, 2.0, t_step - 1.0))
+                    position_rms(end, step_reference, lo, hi))
 
 
 def curve_rows(curves: Mapping[str, fel.LearningCurve], passes: Sequence[int] = (1, 8, 50, 400),
