@@ -164,7 +164,9 @@ show_table([[c.number, f"**[{c.title}]({c.stem}.html)**<br>{c.summary}",
 #   complete gradient a quasi-Newton sweep reaches IPOPT's optimum, and an online
 #   receding-horizon loop comes within about 1 % of it.
 # - **[7](07_feedback_error_learning.html)** With the digits the OCR lost reconstructed, the
-#   behaviours of figs 4.6–4.11 are reproduced and measured over 400 passes. Output limiting
+#   behaviours of figs 4.6–4.11 are reproduced and measured over 400 passes; how they work
+#   survives other readings of those digits, when they happen mostly does not (each verdict's
+#   sensitivity is a row). Output limiting
 #   bounds the weights but leaves a bias $x_q = (\beta/\alpha)x_a$; in the step case the
 #   feed-forward diverges while the tracking error levels off. A convex program gives the best
 #   feed-forward the CMAC can hold, the yardstick for online learning.

@@ -34,6 +34,7 @@ from ftcbook.fdi.design import paper_design
 from ftcbook.governor import figures, study
 from ftcbook.governor.intersample_window import intersample_window_error
 from ftcbook.governor.slow_model import slow_model
+from ftcbook.rigor import book_checks
 
 claims = ClaimsTable("paper")  # the "claims checked" table, filled as claims are proved
 design, model = paper_design(), slow_model()
@@ -341,6 +342,43 @@ claims.target("…at a total cost within 5 % of the segment dual", "issue 16",
               evidence=np.isclose(1 + excess, ex_s["total_cost"] / du["total_cost"]))
 
 # %% [markdown]
+# **Proved, not only checked.** The certificate above is itself floating point. The exact
+# governor's exclusion is re-proved in rationals (`ftcbook.rigor.book_checks`): for each sensor the
+# segment between two slow points and every fast output of the step are shown outside the exact
+# H-representation of the obstacle by a Farkas certificate, first the multipliers of the LP (25)
+# as HiGHS returns them, re-checked exactly, and an exactly constructed one if they fail. One step
+# costs about 0.3 s (three obstacles of some 1400 facets in integer arithmetic), too much for all
+# 200 in a chapter, so we prove the ten steps that come closest to an obstacle.
+
+# %%
+rig_steps = book_checks.closest_steps(runs["runs"]["dual_exact"]["records"], 10)
+step_v = book_checks.prove_run_steps(design, model, runs["runs"]["dual_exact"], rig_steps)
+counts = {st: sum(v.status == st for v in step_v) for st in ("proved", "refuted", "undecided")}
+parts = [p for v in step_v for p in v.witness["parts"]]
+n_seg = sum(p.what.startswith("segment") for p in parts)
+by_dual = sum("supplied_failed" not in p.witness for p in parts)  # the LP's y certified
+smallest = min(v.bounds[0] for v in step_v if v.proved)
+print(f"steps {rig_steps}: {counts}; smallest proved distance {smallest:.4f}; the LP's "
+      f"multipliers certify {by_dual} of {n_seg} segments; {sum(v.seconds for v in step_v):.1f} s")
+recs = [runs["runs"]["dual_exact"]["records"][k] for k in rig_steps]
+float_m = [np.nanmin(np.asarray([*r["fast_margin"], *r["dense_margin"]], float)) for r in recs]
+show_table([book_checks.verdict_row(v.what, v, m) for v, m in zip(step_v, float_m, strict=True)],
+           fmt={"float margin": ".4f", "proved margin": ".4f", "seconds": ".2f"})
+claims.target("rigorous re-check: exact governor's exclusion on the 10 closest steps", "issue 19",
+              f"{counts['proved']} proved, {counts['refuted']} refuted, {counts['undecided']} "
+              f"undecided; smallest proved inf-norm distance {smallest:.4f}",
+              "met" if counts["proved"] == len(step_v) else "not met",
+              evidence=counts["proved"] + counts["refuted"] + counts["undecided"] == 10)
+
+# %% [markdown]
+# The two margin columns measure different things: the float one is the certificate's distance
+# in the Euclidean norm (unit facet normals), the proved one a lower bound of the distance in the
+# infinity norm drawn from the Farkas multipliers, so it is smaller by up to $\sqrt 2$ in the
+# plane. What it adds is that it cannot be an artefact of rounding. What it does not cover: the
+# facets are the floating-point H-representation of each obstacle, so the proof is about that
+# polygon, and the remaining 190 steps, farther from the obstacles, rest on the float certificate.
+
+# %% [markdown]
 # Every step is certified against the exact obstacles, where the enlargement needed a cost three
 # orders of magnitude higher, and the start matters as much as the constraints: from the
 # facet-fixed QP the same exact program ends far more expensive. Is the small excess over the
@@ -472,7 +510,7 @@ claims.target("big-M shared-face MILP is conservative (never below SCIP)", "the 
 # each it produces, so that a row lost to a branch not taken fails it.
 
 # %%
-claims.expect(10, 9)
+claims.expect(10, 10)
 claims.show()
 
 # %% [markdown]
