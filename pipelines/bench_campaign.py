@@ -14,24 +14,31 @@ never compared by ``make verify``.
 
 from __future__ import annotations
 
-import argparse
-import functools
-import json
 import os
-import sys
-import time
-from pathlib import Path
 
-import cloudpickle
+# The workers run BLAS single-threaded (ftcbook.book.campaign); the synchronous run must too, or
+# its floating-point sums are split differently and its results differ in the last bits (seen
+# on an AMD EPYC). Set before numpy loads.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from ftcbook.book.benchmarking import machine_info
-from ftcbook.book.campaign import CampaignRunner
-from ftcbook.book.manifest import library_sources, write_json, write_manifest
-from ftcbook.fdi import example as ex
-from ftcbook.fdi.design import paper_design
-from ftcbook.fdi.recovery import fault_error_bound, recovery_steps
-from ftcbook.fdi.references import circle_reference
-from ftcbook.fdi.separation import separation_margins
+import argparse  # noqa: E402
+import functools  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import cloudpickle  # noqa: E402
+
+from ftcbook.book.benchmarking import machine_info  # noqa: E402
+from ftcbook.book.campaign import CampaignRunner  # noqa: E402
+from ftcbook.book.manifest import library_sources, write_json, write_manifest  # noqa: E402
+from ftcbook.fdi import example as ex  # noqa: E402
+from ftcbook.fdi.design import paper_design  # noqa: E402
+from ftcbook.fdi.recovery import fault_error_bound, recovery_steps  # noqa: E402
+from ftcbook.fdi.references import circle_reference  # noqa: E402
+from ftcbook.fdi.separation import separation_margins  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
