@@ -137,8 +137,9 @@ show_table([[c.number, f"**[{c.title}]({c.stem}.html)**<br>{c.summary}",
 #   MPCC route under Scholtes' relaxation. What remains is Remark 6's curvature: enlarging the
 #   obstacles certifies every step but at a large cost; keeping the fast inter-samples out
 #   exactly (they are linear in the plan), with the NLP started at the warm plan, certifies every
-#   step of the turn at a few per cent more cost, matches SCIP's global optimum on the hard
-#   steps and solves each step within the slow period on this machine. Read as printed, (25b)
+#   step of the turn at a few per cent more cost and matches SCIP's global optimum on the hard
+#   steps; whether each step also fits the slow period depends on the machine (chapter 2 gives
+#   the count measured on the one that built the book). Read as printed, (25b)
 #   would make the test (26) vacuous. The MPCC layer now certifies the stationarity of every
 #   answer, on 71 MacMPEC problems.
 # - **[3](03_ncs_observer.html)** The printed $\Phi$ is $e^{A}$, but the sampled input,

@@ -408,11 +408,13 @@ show_table(study.realtime_rows(bench), fmt={"median ms": ".1f", "p99 ms": ".1f",
                                              "worst ms": ".0f", "total cost": ".2f"})
 show_table(study.slowest_rows(bench), fmt=".1f")
 rt = bench["runs"]["budget"]
+turn = bench["runs"]["unlimited"]["steps"]  # the whole turn, as the unlimited run did it
+whole = rt["steps"] == turn and rt["within_period"] == rt["certified_steps"] == rt["steps"]
+end = "the whole turn" if rt["steps"] == turn else f"the run ended at step {rt['steps']}"
 claims.target("every step within the slow period (0.2 s)", "issue 16",
               f"{rt['within_period']} of {rt['steps']} with the budget, on this machine (worst "
-              f"{1e3 * rt['max_s']:.0f} ms), {rt['certified_steps']} certified",
-              "met" if rt["within_period"] == rt["steps"] else "not met",
-              evidence=rt["certified_steps"] == rt["steps"])
+              f"{1e3 * rt['max_s']:.0f} ms), {rt['certified_steps']} certified; {end}",
+              "met" if whole else "not met on this machine", evidence=rt["steps"] <= turn)
 
 # %% [markdown]
 # And the test itself. The scan of (25) lists $1\le\lambda$ among the LP's constraints; read
