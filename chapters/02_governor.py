@@ -399,8 +399,9 @@ claims.target("exact governor within 1 % of SCIP's optimum on the hard steps", "
 # Is it real time? The slow period is $N\Delta = 0.2$ s (the example's $A$ implies
 # $\Delta = 0.1$ s). The benchmark pipeline `bench_governor` runs the turn twice on the same
 # machine: without a limit, and with a budget of one period per step, IPOPT getting what is left
-# as its wall-clock limit and a step that runs out applying the shifted previous plan (planned
-# under the same exclusion, so still certified).
+# as its wall-clock limit and a step that runs out applying the shifted previous plan. That
+# plan was made under the same exclusion, but for the previous state: on a slow machine it is
+# not always certifiable, and the budgeted run then ends early (the target row below counts it).
 
 # %%
 bench = read_json("data/governor/bench_governor.json", "bench")
