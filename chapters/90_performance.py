@@ -119,7 +119,7 @@ print(f"baseline / ours from {min(speedups):.0f}x to {max(speedups):.0f}x; the t
 # %%
 scaling = perf.invariant_set_scaling_rows(rpi)
 show_table(scaling, fmt=perf.FORMATS["invariant sets by dimension"])
-assert [r["n"] for r in scaling] == sorted(r["n"] for r in scaling)
+assert all(r["n"] <= r["generators"] <= r["s"] * r["n"] for r in scaling)  # merged, full-dim.
 assert all(r["ours / floor"] >= 1 for r in scaling), "the floor is a lower bound"
 
 # %% [markdown]
@@ -207,7 +207,8 @@ print(f"target <= 1 ms per outer step: {'met' if worst_ms <= 1 else 'not met'} (
       f"{worst_ms:.2f} ms); target >= 3x IPOPT like for like: "
       f"{'met' if least >= 3 else 'not met'} (median ratio {least:.0f}x at least, worst single "
       f"window {min(r['IPOPT / ours (worst window)'] for r in like):.1f}x)")
-assert all(r["ours / floor (median)"] > 0 for r in like)
+assert {r["case"] for r in like} == set(perf.load("re-planning outer loop")
+                                       ["seconds_per_outer_step"])  # every problem replayed
 
 # %% [markdown]
 # ## Building the book

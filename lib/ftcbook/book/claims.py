@@ -27,6 +27,21 @@ class ClaimNotShown(AssertionError):
     """A claims row whose computed evidence does not support its verdict."""
 
 
+def _row(kind: str, cells: tuple, evidence: object) -> tuple:
+    """One row's cells, ``|`` escaped so a cell cannot break the table; the first cell is the
+    description, the second-to-last "ours" and the last the verdict. Refuses a row without a
+    description or verdict (``ValueError``) or whose ``evidence`` is false
+    (:class:`ClaimNotShown`)."""
+    out = tuple(str(c).replace("|", "\\|") for c in cells)
+    if not (out[0].strip() and out[-1].strip()):
+        raise ValueError(f"a {kind} needs a description and a verdict")
+    if not bool(evidence):
+        label = "" if kind == "claim" else f"{kind} "
+        raise ClaimNotShown(f"the evidence for {label}{cells[0]!r} ({cells[-1]}) does not hold: "
+                            f"ours = {cells[-2]}")
+    return out
+
+
 @dataclass
 class ClaimsTable:
     """Rows ``(claim, where, source's value, ours, verdict)`` in the order they were checked."""
@@ -45,25 +60,13 @@ class ClaimsTable:
         is not recorded and raises :class:`ClaimNotShown`, so a verdict cannot outlive the number
         behind it.
         """
-        cells = tuple(str(c).replace("|", "\\|") for c in (what, where, theirs, ours, verdict))
-        if not all(c.strip() for c in (cells[0], cells[4])):
-            raise ValueError("a claim needs a description and a verdict")
-        if not bool(evidence):
-            raise ClaimNotShown(f"the evidence for {what!r} ({verdict}) does not hold: ours = "
-                                f"{ours}")
-        self.rows.append(cells)  # type: ignore[arg-type]
+        self.rows.append(_row("claim", (what, where, theirs, ours, verdict), evidence))
 
     def target(self, what: str, set_by: str, ours: str, verdict: str,
                evidence: object = True) -> None:
         """Record one of the book's own targets (``set_by``: the issue, design rule or chapter
         that sets it), checked like a claim: false ``evidence`` raises :class:`ClaimNotShown`."""
-        cells = tuple(str(c).replace("|", "\\|") for c in (what, set_by, ours, verdict))
-        if not all(c.strip() for c in (cells[0], cells[3])):
-            raise ValueError("a target needs a description and a verdict")
-        if not bool(evidence):
-            raise ClaimNotShown(f"the evidence for target {what!r} ({verdict}) does not hold: "
-                                f"ours = {ours}")
-        self.targets.append(cells)  # type: ignore[arg-type]
+        self.targets.append(_row("target", (what, set_by, ours, verdict), evidence))
 
     def expect(self, claims: int, targets: int = 0) -> None:
         """Assert that exactly ``claims`` claim rows and ``targets`` target rows were recorded."""
