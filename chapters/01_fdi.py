@@ -31,7 +31,7 @@ from ftcbook.fdi.gains import match_printed_gains
 from ftcbook.fdi.references import circle_reference, setpoint_reference
 from ftcbook.fdi.residual_terms import lemma2_readings
 from ftcbook.fdi.separation import obstacle_in_state_plane, separation_margins
-from ftcbook.rigor import all_of, book_checks
+from ftcbook.rigor import all_of, book_checks, prove_schur_stable
 
 claims = ClaimsTable("paper")  # the "claims checked" table, filled as claims are proved
 
@@ -104,8 +104,11 @@ shape_1 = "×".join(map(str, lifted.theta(ex.C[0], ex.A, 1).shape))
 claims.add("τ = 2 makes Θ^τ_{C^i,A} invertible", "Sec. 4", "yes",
            f"rank {ranks[2]} for the three sensors (τ = 1: Θ is {shape_1})", "holds",
            evidence=ranks[2] == [2, 2, 2] and ranks[1] == [1, 1, 1])
+Gamma_paper = lifted.delayed_loop_matrices(ex.A, ex.B, ex.K, ex.E, ex.TAU)[0]
+schur_K = prove_schur_stable(Gamma_paper)   # exact Schur-Cohn on Γ's characteristic polynomial
 claims.add("K of eq. (32) stabilises the delayed loop (7)", "eq. 32", "yes",
-           f"spectral radius of Γ = {rho_paper:.3f}", "holds", evidence=rho_paper < 1)
+           f"spectral radius of Γ = {rho_paper:.3f}", "holds",
+           evidence=rho_paper < 1 and schur_K.proved, proved=schur_K)
 
 # %% [markdown]
 # **Re-designing $K$ by an LMI.** With $\zeta = (z_k, z_{k-1})$ the loop is
@@ -193,12 +196,6 @@ homo = study.homothety_scalings(design)
 print("homothety (Raković–Fiacchini idea): smallest invariant scaling of each S~^i:",
       np.round(homo, 4))
 eps_max = max(S.eps for S in (*design.estimation, design.tracking))
-claims.add("RPI sets S~^i and S^τ_z (Raković–Fiacchini)", "Sec. 2.3, Fig. 2", "invariant",
-           f"ε ≤ {eps_max:.1e} certified, invariance margins ≥ {min_margin:.0e} (exact "
-           f"support-function check), {sum(inside)} of {len(inside)} sets never left in brute "
-           f"force, homothety ≤ {max(homo):.4f}", "holds",
-           evidence=min_margin > -1e-9 and eps_ok and all(inside)
-           and all(g <= 1 + 1e-9 for g in homo))
 
 # %% [markdown]
 # **Rigorous re-check.** The margins above are of the size of rounding, so they prove nothing by
@@ -218,6 +215,15 @@ assert all(pr.eps_verdict.proved and pr.schur.proved for pr in proofs)
 same = [pr.rpi.proved == (m >= 0) for pr, m in zip(proofs, design.estimation_margins,
                                                    strict=True)]
 print(f"float and exact verdicts agree on {sum(same)} of 3 sets")
+claims.add("RPI sets S~^i and S^τ_z (Raković–Fiacchini)", "Sec. 2.3, Fig. 2", "invariant",
+           f"ε ≤ {eps_max:.1e} certified, invariance margins ≥ {min_margin:.0e} (exact "
+           f"support-function check), {sum(inside)} of {len(inside)} sets never left in brute "
+           f"force, homothety ≤ {max(homo):.4f}", "holds",
+           evidence=min_margin > -1e-9 and eps_ok and all(inside)
+           and all(g <= 1 + 1e-9 for g in homo),
+           proved=f"{3 - len(refuted)} of 3 S~^i proved as computed, all after scaling by "
+           f"≤ 1 + {max(pr.gamma for pr in proofs) - 1:.0e}; their ε proved (below); the "
+           "4-D S^τ_z not re-checked")
 above = {i: proofs[i].eps_excess(design.estimation[i].eps) for i in eps_bad}
 print("refuted as computed:", [f"S~^{i + 1}" for i in refuted], "; printed ε refuted:",
       {f"S~^{i + 1}": f"exact ε above it by {r:.1e} (relative)" for i, r in above.items()})
@@ -400,7 +406,8 @@ origin = float(np.nanmin(separation_margins(design, xs, us)))
 claims.add("the circle reference keeps the separation (16)", "Sec. 4 / Fig. 3", "radius 25",
            f"with 200 samples a turn: margins {np.round(sep, 2).tolist()} > 0; a set-point at "
            f"the origin has margin {origin:.2f}, violating (17)", "holds for this sampling",
-           evidence=np.all(sep > 0) and origin < 0)
+           evidence=np.all(sep > 0) and origin < 0,
+           proved="on the 30 closest samples, with the inflated sets (below)")
 
 # %% [markdown]
 # The separation above is a floating-point margin too. We prove it in rationals for the inflated

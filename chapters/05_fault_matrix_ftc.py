@@ -134,7 +134,8 @@ rigorous += [("A_o − KD Hurwitz", -eig_do.max(), hz_do),
 claims.add("disturbance observer converges", "eqs. 4.13–4.15, 4.36", "stated",
            f"A_o − KD Hurwitz, eigenvalues {eig_do[0]:.3f}, {eig_do[1]:.4f}", "holds, slowly; "
            f"proved exactly (−max Re λ ≥ {hz_do.bounds[0]:.4f}, A − LC too)",
-           evidence=eig_do.max() < 0 and eig_fo.real.max() < 0 and hz_do.proved and hz_fo.proved)
+           evidence=eig_do.max() < 0 and eig_fo.real.max() < 0 and hz_do.proved and hz_fo.proved,
+           proved=hz_do)
 
 # %% [markdown]
 # ## 3. Assumption 1 and the inequality (4.22), checked
@@ -163,11 +164,12 @@ print("eig M =", eig_M.round(4), " eig P =", eig_P.round(4), f" |PE - C^T| = {re
 claims.add("eigenvalues of the (4.22) matrix", "p. 73", "−3.3133, −0.2867",
            f"{eig_M[0]:.4f}, {eig_M[1]:.4f} (with C = [2 3], A as printed)", "holds (arithmetic); "
            f"M ≺ 0 proved exactly (λ_max ≤ −{nd_M.bounds[0]:.4f})",
-           evidence=np.allclose(eig_M, [-3.3133, -0.2867], atol=5e-5) and nd_M.proved)
+           evidence=np.allclose(eig_M, [-3.3133, -0.2867], atol=5e-5) and nd_M.proved,
+           proved=nd_M)
 claims.add("P = [[1, 2], [2, 3]] is positive definite", "eqs. 4.17, 4.37", "assumed",
            f"eigenvalues {eig_P[0]:.4f}, {eig_P[1]:.4f}; det = {np.linalg.det(P_thesis):.0f}",
            f"does not hold; refuted exactly (xᵀPx = {q_w} at x = ({', '.join(map(str, x_w))}))",
-           evidence=eig_P.min() < 0 and pd_thesis.refuted and q_w < 0)
+           evidence=eig_P.min() < 0 and pd_thesis.refuted and q_w < 0, proved=pd_thesis)
 claims.add("P E = Cᵀ", "eq. 4.17", "assumed",
            f"max |P E − Cᵀ| = {residual:g} with C = {ex.C.ravel().tolist()} (the C of 4.38)",
            "holds", evidence=residual == 0)
@@ -231,7 +233,8 @@ bound = -np.linalg.eigvalsh(0.5 * (M + M.T))   # the range of −ẽᵀMẽ / |�
 claims.add("sign of the condition", "eq. 4.22", "M ≺ 0",
            f"the printed M ≺ 0 makes the bound −ẽᵀMẽ of (4.22) lie in [{bound.min():.4f}, "
            f"{bound.max():.4f}]·|ẽ|², positive: V may grow; the proof needs sym(M) ≻ 0",
-           "sign slip (M ≺ 0 proved exactly)", evidence=bound.min() > 0 and nd_M.proved)
+           "sign slip (M ≺ 0 proved exactly)", evidence=bound.min() > 0 and nd_M.proved,
+           proved=nd_M)
 claims.add("range of δ bounds certified", "eq. 4.22", "c = 2", f"c ≤ {cmax.c:.4f} (|Θu| ≤ "
            f"{du_max:.2f} with δg = 0.5); {cmax_L.c:.4f} with the printed L", "much narrower",
            evidence=cmax.c < c_thesis and cmax_L.c <= cmax.c + 1e-6)
@@ -263,7 +266,8 @@ print({k: str(v) for k, (_, v) in exact.items()})
 claims.target("every SDP certificate is proved in exact arithmetic", "issue 19",
               f"with P E = Cᵀ imposed exactly: λ_min(P) ≥ {lo_P:.4f}, λ_min(sym M) ≥ {lo_M:.2e} "
               f"over {len(exact) - 1} matrices; designed A − LC Hurwitz", "met (proved)",
-              evidence=all(v.proved for _, v in exact.values()) and lo_M > 0)
+              evidence=all(v.proved for _, v in exact.values()) and lo_M > 0,
+              proved=rigor.all_of("every SDP certificate", [v for _, v in exact.values()]))
 
 # %% [markdown]
 # Imposing the equality moves $P$ by no more than the solver's residual, and every certificate

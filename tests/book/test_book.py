@@ -53,7 +53,8 @@ def test_claims_page_gathers_exported_tables(tmp_path):
             "from IPython.display import Markdown, display\n"
             "from ftcbook.book.claims import ClaimsTable\n"
             f"t = ClaimsTable({label!r})\nt.add('x > 0', 'eq. 1', 'yes', 'yes', 'holds')\n"
-            + ("t.target('fast', 'issue 17', '2x', 'met')\n" if stem == "01_a" else "")
+            + ("t.target('fast', 'issue 17', '2x', 'met')\n" if stem == "01_a" else
+               "t.add('P > 0', 'eq. 2', 'yes', 'yes', 'holds', proved='proved exactly')\n")
             + "display(Markdown(t.markdown()))\n")
     found = book.chapters(src)
     claims_dir = tmp_path / "claims"
@@ -63,7 +64,8 @@ def test_claims_page_gathers_exported_tables(tmp_path):
     html = page.read_text()
     assert 'href="01_a.html"' in html and 'href="02_b.html"' in html
     assert html.count("x &gt; 0") == 2 and "thesis" in html
-    assert "1 claims, 1 targets" in html and "1 claims, 0 targets" in html
+    assert "1 claims, 1 targets" in html and "2 claims, 0 targets" in html
+    assert html.count("<th>rigorous</th>") == 1 and "proved exactly" in html
     assert "own 1 targets" in html and html.count("issue 17") == 1
     (claims_dir / "02_b.json").unlink()
     with pytest.raises(ValueError, match="02_b.py exported no claims table"):

@@ -33,7 +33,7 @@ def test_export_only_when_the_builder_asks(tmp_path, monkeypatch):
     data = json.loads((tmp_path / "05_x.json").read_text())
     assert data["source_label"] == "paper"
     assert data["rows"] == [{"claim": "P > 0", "where": "eq. 3", "source": "yes", "ours": "no",
-                             "verdict": "does not hold"}]
+                             "verdict": "does not hold", "rigorous": ""}]
 
 
 def test_targets_are_kept_apart_and_counts_are_exact(tmp_path, monkeypatch):
@@ -62,5 +62,31 @@ def test_targets_are_kept_apart_and_counts_are_exact(tmp_path, monkeypatch):
     t.export()
     data = json.loads((tmp_path / "01_x.json").read_text())
     assert data["targets"] == [{"target": "10x faster than vertices", "set by": "issue 17",
-                                "ours": "12x", "verdict": "met"}]
+                                "ours": "12x", "verdict": "met", "rigorous": ""}]
     assert len(data["rows"]) == 1
+
+
+def test_rigorous_column_appears_only_with_a_verdict():
+    """No rigorous cell: no column. With one: the column, blank where a row states no guarantee,
+    a verdict's proved lower bound, a refutation's status, a text as given."""
+    from ftcbook.rigor.verdict import Verdict
+
+    t = ClaimsTable("paper")
+    t.add("a", "eq. 1", "x", "y", "holds")
+    assert t.markdown().splitlines()[0] == "| claim | where | paper | ours | verdict |"
+    t.add("P > 0", "eq. 2", "yes", "min eig 0.5", "holds",
+          proved=Verdict("proved", "P > 0", bounds=(0.4999, 0.5001)))
+    t.add("M < 0", "eq. 3", "yes", "max eig 1", "does not hold",
+          proved=Verdict("refuted", "M < 0"))
+    t.target("all proved", "issue 19", "2 of 3", "not met", proved="2 proved | 1 refuted")
+    md = t.markdown().splitlines()
+    assert md[0] == "| claim | where | paper | ours | verdict | rigorous |"
+    assert md[1] == "|---|---|---|---|---|---|"
+    assert md[2] == "| a | eq. 1 | x | y | holds |  |"
+    assert md[3].endswith("| holds | proved, ≥ 0.5 |")
+    assert md[4].endswith("| does not hold | refuted |")
+    assert md[-1] == "| all proved | issue 19 | 2 of 3 | not met | 2 proved \\| 1 refuted |"
+    for bad in (" ", 3.0, object()):
+        with pytest.raises(ValueError, match="proved"):
+            t.add("b", "c", "d", "e", "holds", proved=bad)
+    assert len(t) == 3 and len(t.rigorous["claim"]) == 3

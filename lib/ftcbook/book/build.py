@@ -27,6 +27,7 @@ import nbformat
 from nbclient import NotebookClient
 from nbclient.exceptions import CellExecutionError
 
+from ftcbook.book.claims import table_lines
 from ftcbook.book.navigation import Link, decorate
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -264,22 +265,22 @@ def write_claims_page(book: list[Chapter], claims_dir: Path, out_dir: Path) -> P
         data = json.loads(f.read_text())
         rows = data["rows"]
         total += len(rows)
-        head = (f"| claim | where | {data['source_label']} | ours | verdict |\n"
-                "|---|---|---|---|---|")
-        body = "\n".join("| " + " | ".join(r[k] for k in ("claim", "where", "source", "ours",
-                                                           "verdict")) + " |" for r in rows)
+        keys = ("claim", "where", "source", "ours", "verdict")
+        table = table_lines((*keys[:2], data["source_label"], *keys[3:]),
+                            [tuple(r[k] for k in keys) for r in rows],
+                            [r.get("rigorous", "") for r in rows])
         targets = data.get("targets", [])
         n_targets += len(targets)
         apart = ""
         if targets:
+            tkeys = ("target", "set by", "ours", "verdict")
             apart = ("\n\nThe book's own targets in this chapter (not claims of a source):\n\n"
-                     "| target | set by | ours | verdict |\n|---|---|---|---|\n"
-                     + "\n".join("| " + " | ".join(r[k] for k in ("target", "set by", "ours",
-                                                                  "verdict")) + " |"
-                                  for r in targets))
+                     + "\n".join(table_lines(tkeys, [tuple(r[k] for k in tkeys)
+                                                      for r in targets],
+                                              [r.get("rigorous", "") for r in targets])))
         cells.append(nbformat.v4.new_markdown_cell(
             f"## [{c.title}]({c.stem}.html)\n\n{len(rows)} claims, {len(targets)} targets."
-            f"\n\n{head}\n{body}{apart}"))
+            f"\n\n" + "\n".join(table) + apart))
     cells[0].source += (f" {total} claims in {len(book)} chapters; apart from them, the book's "
                         f"own {n_targets} targets.")
     page = out_dir / "claims.html"

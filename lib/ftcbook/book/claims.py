@@ -5,7 +5,9 @@ the verdict. A chapter records rows as it proves them and displays the table at 
 the book sets itself (a speed, a coverage, a margin it aims for) is not a source's claim: it goes
 to a second table, the *targets* (:meth:`ClaimsTable.target`), shown apart. Each chapter states
 how many rows of each it produces (:meth:`ClaimsTable.expect`), so that a row silently lost (a
-branch not taken, a loop over nothing) fails the chapter.
+branch not taken, a loop over nothing) fails the chapter. A row that states a guarantee may carry
+its rigorous verdict (``proved=``, a :class:`ftcbook.rigor.Verdict` or a short text): the tables
+then get a "rigorous" column, blank for the rows that state no guarantee.
 
 When the book builder executes a chapter it sets ``FTCBOOK_CLAIMS_DIR`` and ``FTCBOOK_CHAPTER``;
 :meth:`ClaimsTable.markdown` then also writes the rows to ``<dir>/<chapter>.json``, from which
@@ -42,6 +44,25 @@ def _row(kind: str, cells: tuple, evidence: object) -> tuple:
     return out
 
 
+def rigorous_cell(proved: object) -> str:
+    """The "rigorous" cell of a row: ``''`` for ``None``; a verdict (any object with a
+    ``status`` and ``bounds``, as :class:`ftcbook.rigor.Verdict`) as its status with the proved
+    lower bound of its measure; a string as it is (``|`` escaped)."""
+    if proved is None:
+        return ""
+    if isinstance(proved, str):
+        if not proved.strip():
+            raise ValueError("proved must be None, a verdict or a non-empty text")
+        return proved.replace("|", "\\|")
+    status = getattr(proved, "status", None)
+    if status not in ("proved", "refuted", "undecided"):
+        raise ValueError(f"proved must be None, a verdict or a text; got {proved!r}")
+    bounds = getattr(proved, "bounds", None)
+    if status == "proved" and bounds is not None:
+        return f"proved, ≥ {bounds[0]:.3g}"
+    return status
+
+
 @dataclass
 class ClaimsTable:
     """Rows ``(claim, where, source's value, ours, verdict)`` in the order they were checked."""
@@ -50,23 +71,31 @@ class ClaimsTable:
     rows: list[tuple[str, str, str, str, str]] = field(default_factory=list)
     targets: list[tuple[str, str, str, str]] = field(default_factory=list)
     """The book's own targets: ``(target, set by, ours, verdict)``."""
+    rigorous: dict[str, list[str]] = field(
+        default_factory=lambda: {"claim": [], "target": []})
+    """The "rigorous" cell of each row and target (:func:`rigorous_cell`), in order."""
 
     def add(self, what: str, where: str, theirs: str, ours: str, verdict: str,
-            evidence: object = True) -> None:
+            evidence: object = True, proved: object = None) -> None:
         """Record one checked claim. ``|`` is escaped so a cell cannot break the table.
 
         ``evidence`` is the computed test of what the row says (for example
         ``eig_P.min() < 0`` beside the verdict "does not hold"): a row whose evidence is false
         is not recorded and raises :class:`ClaimNotShown`, so a verdict cannot outlive the number
-        behind it.
+        behind it. ``proved`` is the row's rigorous verdict, if it states a guarantee
+        (:func:`rigorous_cell`).
         """
+        cell = rigorous_cell(proved)
         self.rows.append(_row("claim", (what, where, theirs, ours, verdict), evidence))
+        self.rigorous["claim"].append(cell)
 
     def target(self, what: str, set_by: str, ours: str, verdict: str,
-               evidence: object = True) -> None:
+               evidence: object = True, proved: object = None) -> None:
         """Record one of the book's own targets (``set_by``: the issue, design rule or chapter
         that sets it), checked like a claim: false ``evidence`` raises :class:`ClaimNotShown`."""
+        cell = rigorous_cell(proved)
         self.targets.append(_row("target", (what, set_by, ours, verdict), evidence))
+        self.rigorous["target"].append(cell)
 
     def expect(self, claims: int, targets: int = 0) -> None:
         """Assert that exactly ``claims`` claim rows and ``targets`` target rows were recorded."""
@@ -85,10 +114,11 @@ class ClaimsTable:
             return None
         path = Path(folder) / f"{chapter}.json"
         path.parent.mkdir(parents=True, exist_ok=True)
-        rows = [dict(zip(("claim", "where", "source", "ours", "verdict"), r, strict=True))
-                for r in self.rows]
-        targets = [dict(zip(("target", "set by", "ours", "verdict"), r, strict=True))
-                   for r in self.targets]
+        rows = [dict(zip(("claim", "where", "source", "ours", "verdict"), r, strict=True),
+                     rigorous=c) for r, c in zip(self.rows, self.rigorous["claim"], strict=True)]
+        targets = [dict(zip(("target", "set by", "ours", "verdict"), r, strict=True),
+                        rigorous=c)
+                   for r, c in zip(self.targets, self.rigorous["target"], strict=True)]
         path.write_text(json.dumps({"chapter": chapter, "source_label": self.source_label,
                                     "rows": rows, "targets": targets}, ensure_ascii=False,
                                    indent=1))
@@ -98,12 +128,12 @@ class ClaimsTable:
         """The claims table as Markdown, then the targets table if there are targets (both
         exported for the book's claims page, see the module doc)."""
         self.export()
-        head = f"| claim | where | {self.source_label} | ours | verdict |\n|---|---|---|---|---|"
-        out = [head, *("| " + " | ".join(r) + " |" for r in self.rows)]
+        out = table_lines(("claim", "where", self.source_label, "ours", "verdict"), self.rows,
+                          self.rigorous["claim"])
         if self.targets:
             out += ["", "The book's own targets, apart from the sources' claims:", "",
-                    "| target | set by | ours | verdict |\n|---|---|---|---|",
-                    *("| " + " | ".join(r) + " |" for r in self.targets)]
+                    *table_lines(("target", "set by", "ours", "verdict"), self.targets,
+                                 self.rigorous["target"])]
         return "\n".join(out)
 
     def show(self) -> None:
@@ -111,3 +141,15 @@ class ClaimsTable:
         from IPython.display import Markdown, display
 
         display(Markdown(self.markdown()))
+
+
+def table_lines(head: tuple[str, ...], rows: list[tuple[str, ...]],
+                rigorous: list[str]) -> list[str]:
+    """Markdown lines of a claims or targets table; a "rigorous" column when any row has a
+    rigorous cell."""
+    extra = any(rigorous)
+    cols = (*head, "rigorous") if extra else head
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for r, c in zip(rows, rigorous, strict=True):
+        lines.append("| " + " | ".join((*r, c) if extra else r) + " |")
+    return lines
