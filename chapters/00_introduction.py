@@ -59,7 +59,7 @@ import matplotlib.pyplot as plt
 from IPython.display import Markdown, display
 
 from ftcbook.book import build, tour
-from ftcbook.book.manifest import versions
+from ftcbook.book.manifest import read_json, versions
 from ftcbook.book.notation import notation_rows
 from ftcbook.book.tables import show_table
 
@@ -138,15 +138,20 @@ show_table([[c.number, f"**[{c.title}]({c.stem}.html)**<br>{c.summary}",
 #   obstacles certifies every step but at a large cost; keeping the fast inter-samples out
 #   exactly (they are linear in the plan), with the NLP started at the warm plan, certifies every
 #   step of the turn at a few per cent more cost and matches SCIP's global optimum on the hard
-#   steps; whether each step also fits the slow period depends on the machine (chapter 2 gives
-#   the count measured on the one that built the book). Read as printed, (25b)
+#   steps. Solved by SNOPT rather than IPOPT, it is also fast enough to run in real time (every
+#   step within the slow period, on the machine that built the book, where the same program
+#   under IPOPT misses it; chapter 2 gives the counts), and every one of its steps is proved
+#   outside the obstacles in rational arithmetic. Read as printed, (25b)
 #   would make the test (26) vacuous. The MPCC layer now certifies the stationarity of every
 #   answer, on 71 MacMPEC problems.
-# - **[3](03_ncs_observer.html)** The printed $\Phi$ is $e^{A}$, but the sampled input,
-#   disturbance and fault matrices come from an entry-wise exponential, not a zero-order hold.
-#   The published gain leaves an observer mode at 2: the estimate diverges while the residual
-#   stays decoupled; a stable gain with the same residual is given. Lemma 2 holds only in part,
-#   and the optimum of (14) is the trivial $P = 0$: the two faults cannot be isolated.
+# - **[3](03_ncs_observer.html)** Rebuilt on the plant as printed: $\Phi$ is $e^{A}$, but the
+#   sampled input, disturbance and fault matrices come from an entry-wise exponential, not a
+#   zero-order hold, and under a hold the decoupling of Step 1 fails. The published gain leaves
+#   an unstable observer mode (proved exactly): the estimate diverges while the residual stays
+#   decoupled; a stable gain with the same residual is given. Lemma 2 holds only in part, the
+#   printed $G_{rf}$ drops the direct term of (9), and the printed $P$ minimises (14) only for
+#   that $G_{rf}$ and by looking two steps ahead; with the complete $G_{rf}$ the optimum is the
+#   trivial $P = 0$, as the paper's own remark that the faults cannot be isolated implies.
 # - **[4](04_manipulator.html)** Newton–Euler dynamics agree with Drake and Pinocchio to
 #   round-off. The printed inverse kinematics (3.22)–(3.25) is exact on none of the reachable
 #   targets and (3.18) picks the wrong branch; both are repaired. (3.35) has a sign slip; the
@@ -155,15 +160,19 @@ show_table([[c.number, f"**[{c.title}]({c.stem}.html)**<br>{c.summary}",
 #   reduced-order one depends on the reduced-order pole the thesis does not give (and, in the
 #   arm's loop, on the gravity coupling).
 # - **[5](05_fault_matrix_ftc.html)** (4.34) swaps the reaching exponents. The printed $P$ is
-#   indefinite, (4.22) has its sign reversed, and no $P, L$ certifies the printed level $c = 2$;
-#   the SDP certifies $c \le 0.154$. The example runs, but fig. 4.4's fault estimate is not
-#   reproduced in the healthy half: the disturbance observer competes with the fault observer.
+#   indefinite and (4.22) has its sign reversed (both proved exactly), and no $P, L$ certifies
+#   the printed level $c = 2$: the SDP certifies a level more than ten times smaller, and its
+#   certificates are proved in rationals. $\dot V$ vanishes on the whole sliding surface, not
+#   only at $e = 0$. The example runs, but fig. 4.4's fault estimate is not reproduced in the
+#   healthy half: the disturbance observer competes with the fault observer.
 # - **[6](06_setpoint_replanning.html)** The inner loop's (5.22) holds, but only inside a region
 #   of contraction and up to a band; (5.14)'s sign slip reverses the finite-time condition, so
 #   $\gamma = 11/9$ converges only asymptotically. The costates (5.35) are the exact adjoint,
 #   but the stationarity condition (5.36) is incomplete and the update (5.37) diverges. With the
 #   complete gradient a quasi-Newton sweep reaches IPOPT's optimum, and an online
-#   receding-horizon loop comes within about 1 % of it.
+#   receding-horizon loop comes within about 1 % of it. With the robot calibrated to Table 5.1,
+#   the figures' peak speeds are not reproduced, their trajectories not by one law on both axes,
+#   and fig. 5.12's cost scale only if $J$ sums the outer samples (the rows give the numbers).
 # - **[7](07_feedback_error_learning.html)** With the digits the OCR lost reconstructed, the
 #   behaviours of figs 4.6–4.11 are reproduced and measured over 400 passes; how they work
 #   survives other readings of those digits, when they happen mostly does not (each verdict's
@@ -172,6 +181,14 @@ show_table([[c.number, f"**[{c.title}]({c.stem}.html)**<br>{c.summary}",
 #   feed-forward diverges while the tracking error levels off. A convex program gives the best
 #   feed-forward the CMAC can hold, the yardstick for online learning.
 
+# %%
+# The summary of chapter 2 states two of its measurements; they hold for the data on record.
+rt = read_json("data/governor/bench_governor.json", "bench")["runs"]["snopt_budget"]
+pr = read_json("data/governor/proofs.json", "pipelines")["counts"]
+assert rt["within_period"] == rt["certified_steps"] == rt["steps"] == pr["proved"] == 200, (
+    "the summary of chapter 2 above no longer matches its data")
+
+# %% [markdown]
 # **Reading paths.** Chapters 1 and 2 are one paper in two halves: chapter 1 builds the
 # set-membership detector and the obstacles it implies, chapter 2 the governor that steers
 # around them, and chapter 2's fault loop runs chapter 1's detector. Chapter 3 stands alone.

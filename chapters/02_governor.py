@@ -317,19 +317,21 @@ assert amb["dual"] < amb["pointwise"] < ideal["violating_instants"] * 3
 # $\min(\tau, N-j)$ copies of $\breve u_a$ and the rest of $\breve u_{a+1}$: it is *linear in the
 # plan*. So each inter-sample can be kept out of the obstacles the way the dual keeps a segment
 # out — a point with its own separating line $w$ in the polar of the polygon and
-# $w^\top f \ge 1+\text{margin}$ (`ftcbook.governor.fast_samples`). One more thing matters as
-# much as the constraints: where the NLP starts. The dual above starts at the facet-fixed segment
-# QP, which keeps each segment beyond one facet and so pulls the start into a corner; the exact
-# governor (`ftcbook.governor.config.EXACT`) starts at the warm plan itself (the shifted previous
-# plan), with the multipliers of (25) there. What it buys, against the plain dual, the
-# enlargement, and the same exact program started at the QP:
+# $w^\top f \ge 1+\text{margin}$ (`ftcbook.governor.fast_samples`). Where the NLP starts could
+# matter too: the dual above starts at the facet-fixed segment QP, which keeps each segment beyond
+# one facet and so pulls the start into a corner; the exact governor
+# (`ftcbook.governor.config.EXACT`) starts at the warm plan itself (the shifted previous plan),
+# with the multipliers of (25) there, and is solved by SNOPT (why, in the real-time test below).
+# What it buys, against the plain dual, the enlargement, and the same exact program started at
+# the QP:
 
 # %%
 ex_s = runs["runs"]["dual_exact"]["summary"]
 qp_s = runs["runs"]["dual_exact_qp"]["summary"]
 print(f"exact inter-samples: certified {ex_s['certified_steps']}/{ex_s['steps']}, cost "
       f"{ex_s['total_cost']:.2f} (dual {du['total_cost']:.2f}, enlarged {r6['total_cost']:.4g}); "
-      f"started at the facet-fixed QP instead: {qp_s['total_cost']:.2f}")
+      f"started at the facet-fixed QP instead: {qp_s['total_cost']:.3f} "
+      f"({100 * (qp_s['total_cost'] / ex_s['total_cost'] - 1):+.3f} %)")
 all_cert = ex_s["certified_steps"] == ex_s["steps"] == 200
 claims.target("exact fast-sample exclusion certifies every step (200 of 200)", "issue 16",
               f"{ex_s['certified_steps']} of {ex_s['steps']}, {ex_s['failures']} fallbacks",
@@ -346,29 +348,35 @@ claims.target("…at a total cost within 5 % of the segment dual", "issue 16",
 # governor's exclusion is re-proved in rationals (`ftcbook.rigor.book_checks`): for each sensor the
 # segment between two slow points and every fast output of the step are shown outside the exact
 # H-representation of the obstacle by a Farkas certificate, first the multipliers of the LP (25)
-# as HiGHS returns them, re-checked exactly, and an exactly constructed one if they fail. One step
-# costs about 0.3 s (three obstacles of some 1400 facets in integer arithmetic), too much for all
-# 200 in a chapter, so we prove the ten steps that come closest to an obstacle.
+# as HiGHS returns them, re-checked exactly, and an exactly constructed one if they fail. Three
+# obstacles of some 1400 facets in integer arithmetic make this slow enough that the pipeline
+# `governor_proofs` proves all 200 steps; the chapter re-proves the ten that come closest to an
+# obstacle and checks that it reaches the pipeline's verdicts and bounds.
 
 # %%
+proofs = read_json("data/governor/proofs.json", "pipelines")
+print(f"all {proofs['steps']} steps of the turn: {proofs['counts']}; smallest proved distance "
+      f"{proofs['smallest_lower']:.4f}; the LP's multipliers certify "
+      f"{proofs['segments_by_lp_dual']} of {proofs['segments']} segments, "
+      f"{proofs['points']} fast outputs proved")
 rig_steps = book_checks.closest_steps(runs["runs"]["dual_exact"]["records"], 10)
 step_v = book_checks.prove_run_steps(design, model, runs["runs"]["dual_exact"], rig_steps)
-counts = {st: sum(v.status == st for v in step_v) for st in ("proved", "refuted", "undecided")}
-parts = [p for v in step_v for p in v.witness["parts"]]
-n_seg = sum(p.what.startswith("segment") for p in parts)
-by_dual = sum("supplied_failed" not in p.witness for p in parts)  # the LP's y certified
-smallest = min(v.bounds[0] for v in step_v if v.proved)
-print(f"steps {rig_steps}: {counts}; smallest proved distance {smallest:.4f}; the LP's "
-      f"multipliers certify {by_dual} of {n_seg} segments; {sum(v.seconds for v in step_v):.1f} s")
+piped = {r["step"]: r for r in proofs["per_step"]}
+assert all(v.status == piped[k]["status"] and np.isclose(v.bounds[0], piped[k]["lower"],
+                                                          rtol=1e-9, atol=0)
+           for k, v in zip(rig_steps, step_v, strict=True))   # the artifact's floats are rounded
 recs = [runs["runs"]["dual_exact"]["records"][k] for k in rig_steps]
 float_m = [np.nanmin(np.asarray([*r["fast_margin"], *r["dense_margin"]], float)) for r in recs]
 show_table([book_checks.verdict_row(v.what, v, m) for v, m in zip(step_v, float_m, strict=True)],
            fmt={"float margin": ".4f", "proved margin": ".4f", "seconds": ".2f"})
-claims.target("rigorous re-check: exact governor's exclusion on the 10 closest steps", "issue 19",
-              f"{counts['proved']} proved, {counts['refuted']} refuted, {counts['undecided']} "
-              f"undecided; smallest proved inf-norm distance {smallest:.4f}",
-              "met" if counts["proved"] == len(step_v) else "not met",
-              evidence=counts["proved"] + counts["refuted"] + counts["undecided"] == 10)
+c = proofs["counts"]
+claims.target("rigorous re-check: exact governor's exclusion on every step", "issue 19",
+              f"{c['proved']} proved, {c['refuted']} refuted, {c['undecided']} undecided of "
+              f"{proofs['steps']}; smallest proved inf-norm distance "
+              f"{proofs['smallest_lower']:.4f}",
+              "met" if c["proved"] == proofs["steps"] == 200 else "not met",
+              evidence=sum(c.values()) == proofs["steps"] == len(piped),
+              proved=f"{c['proved']} proved, ≥ {proofs['smallest_lower']:.3g}")
 
 # %% [markdown]
 # The two margin columns measure different things: the float one is the certificate's distance
@@ -376,12 +384,12 @@ claims.target("rigorous re-check: exact governor's exclusion on the 10 closest s
 # infinity norm drawn from the Farkas multipliers, so it is smaller by up to $\sqrt 2$ in the
 # plane. What it adds is that it cannot be an artefact of rounding. What it does not cover: the
 # facets are the floating-point H-representation of each obstacle, so the proof is about that
-# polygon, and the remaining 190 steps, farther from the obstacles, rest on the float certificate.
+# polygon.
 
 # %% [markdown]
 # Every step is certified against the exact obstacles, where the enlargement needed a cost three
-# orders of magnitude higher, and the start matters as much as the constraints: from the
-# facet-fixed QP the same exact program ends far more expensive. Is the small excess over the
+# orders of magnitude higher; under SNOPT the start hardly matters (the two starts end within the
+# fraction of a per cent printed above). Is the small excess over the
 # (uncertified) plain dual the price of the exact constraints, or a local optimum? SCIP on the
 # same step problems, inter-samples included, answers: on the costliest steps of the turn, the
 # receding run's cost against SCIP's global optimum is
@@ -397,25 +405,54 @@ claims.target("exact governor within 1 % of SCIP's optimum on the hard steps", "
 
 # %% [markdown]
 # Is it real time? The slow period is $N\Delta = 0.2$ s (the example's $A$ implies
-# $\Delta = 0.1$ s). The benchmark pipeline `bench_governor` runs the turn twice on the same
-# machine: without a limit, and with a budget of one period per step, IPOPT getting what is left
-# as its wall-clock limit and a step that runs out applying the shifted previous plan. That
-# plan was made under the same exclusion, but for the previous state: on a slow machine it is
-# not always certifiable, and the budgeted run then ends early (the target row below counts it).
+# $\Delta = 0.1$ s). The benchmark pipeline `bench_governor` runs the turn four times on the same
+# machine: the exact governor's NLP solved by SNOPT, as `EXACT` does, and by IPOPT
+# (`EXACT_IPOPT`: the same Drake program and warm starts), each without a limit and with a budget
+# of one period per step. Under the
+# budget the solver gets what is left of the period as its wall-clock limit, and a step that runs
+# out applies the next input of the last solved plan; with three planned inputs, three such
+# steps in a row end the run.
 
 # %%
 bench = read_json("data/governor/bench_governor.json", "bench")
 show_table(study.realtime_rows(bench), fmt={"median ms": ".1f", "p99 ms": ".1f",
                                              "worst ms": ".0f", "total cost": ".2f"})
-show_table(study.slowest_rows(bench), fmt=".1f")
-rt = bench["runs"]["budget"]
-turn = bench["runs"]["unlimited"]["steps"]  # the whole turn, as the unlimited run did it
+show_table(study.slowest_rows(bench, "ipopt"), fmt=".1f")
+show_table(study.slowest_rows(bench, "snopt"), fmt=".1f")
+same = bench["snopt_vs_ipopt"]
+print(f"SNOPT against IPOPT, unlimited: applied inputs first apart by 1e-6 at step "
+      f"{same['first_step_apart']}, by at most {same['max_input_diff']:.1e}; cost per step by at "
+      f"most {same['max_cost_diff']:.1e}; total cost ratio {same['total_cost_ratio']:.6f}")
+
+# %% [markdown]
+# Where the time goes decides it, and why the book's governor uses SNOPT. IPOPT's interior point
+# factors the full KKT system, with every
+# polar row of every separating normal, at each of some thirty iterations, and its
+# limited-memory Hessian multiplies the back-solves; SNOPT's SQP keeps an active set from one
+# iteration to the next and solves the same program several times faster. The two do not stop at
+# bit-identical plans (their tolerances differ, and once an applied input differs the receding
+# runs see different states), so what is compared is the cost, over the turn and on the same
+# step problems.
+
+# %%
+rt, ip = bench["runs"]["snopt_budget"], bench["runs"]["ipopt_budget"]
+turn = bench["runs"]["ipopt"]["steps"]  # the whole turn, as the unlimited run did it
 whole = rt["steps"] == turn and rt["within_period"] == rt["certified_steps"] == rt["steps"]
-end = "the whole turn" if rt["steps"] == turn else f"the run ended at step {rt['steps']}"
 claims.target("every step within the slow period (0.2 s)", "issue 16",
-              f"{rt['within_period']} of {rt['steps']} with the budget, on this machine (worst "
-              f"{1e3 * rt['max_s']:.0f} ms), {rt['certified_steps']} certified; {end}",
-              "met" if whole else "not met on this machine", evidence=rt["steps"] <= turn)
+              f"SNOPT: {rt['within_period']} of {rt['steps']} with the budget (worst "
+              f"{1e3 * rt['max_s']:.0f} ms), {rt['certified_steps']} certified, "
+              f"{rt['steps'] - rt['statuses'].get('optimal', 0)} fallbacks; IPOPT: "
+              f"{ip['within_period']} of {ip['steps']}" + (", run ended early" if ip["stopped"]
+                                                           else ""),
+              "met with SNOPT on this machine" if whole else "not met on this machine",
+              evidence=rt["steps"] <= turn and rt["solver"] == "snopt")
+sm = bench["same_steps"]["methods"]
+same_cost = sm["exact"]["cost_solved"] / sm["exact_ipopt"]["cost_solved"]
+claims.target("…at the cost of the IPOPT governor (within 0.1 %)", "issue 16",
+              f"whole turn {same['total_cost_ratio']:.5f}× IPOPT's; on the "
+              f"{sm['exact']['steps']} same step problems {same_cost:.5f}×",
+              "met" if max(same["total_cost_ratio"], same_cost) <= 1.001 else "not met",
+              evidence=sm["exact_ipopt"]["solved"] == sm["exact"]["solved"])
 
 # %% [markdown]
 # And the test itself. The scan of (25) lists $1\le\lambda$ among the LP's constraints; read
@@ -465,7 +502,9 @@ claims.add("…and with the exact governor, everywhere", "Sec. 3 (issue 16)", "a
            f"(17) fails at {ex_l['violating_instants']} instants; {ex_l['missed_detections']} "
            f"misses, {ex_l['false_alarms']} false alarms in {ex_l['trials']} trials", "holds",
            evidence=ex_l["violating_instants"] == ex_l["missed_detections"] == 0
-           and ex_l["false_alarms"] == 0 and ex_l["trials"] > 0)
+           and ex_l["false_alarms"] == 0 and ex_l["trials"] > 0,
+           proved=f"the exclusion behind it: {proofs['counts']['proved']} of {proofs['steps']} "
+           "steps proved exactly")
 
 # %% [markdown]
 # Every miss is an *ambiguous* residual: one that lies in both the healthy and the faulty set,
@@ -511,9 +550,15 @@ claims.target("big-M shared-face MILP is conservative (never below SCIP)", "the 
 # set itself (speeds, optimality gaps, real time, the MPCC test bed's coverage), which say how
 # good the book's methods are and nothing about the paper. The chapter asserts how many rows of
 # each it produces, so that a row lost to a branch not taken fails it.
+#
+# Where a row rests on the exclusion of the obstacles, its *rigorous* cell says how much of that
+# exclusion is proved in rational arithmetic (pipeline `governor_proofs`); the other rows state
+# measured quantities (costs, times, counts over a campaign), which a proof does not settle.
+# The real-time rows, in particular, hold for the machine that wrote the benchmark data and are
+# recomputed, not asserted, when the benchmark is re-run elsewhere.
 
 # %%
-claims.expect(10, 10)
+claims.expect(10, 11)
 claims.show()
 
 # %% [markdown]

@@ -140,22 +140,25 @@ assert by_method["mpcc_scholtes"]["median ms"] > by_method["dual"]["median ms"]
 
 # %% [markdown]
 # Is the recommended governor (exact inter-samples, started at the warm plan) real time? That
-# depends on the machine. The benchmark `bench_governor` runs the turn twice in one process,
-# without a limit and with a budget of one slow period (0.2 s) per step, after which a step
-# applies the shifted previous plan; on a slow machine that plan is not always certifiable, and
-# the budgeted run then ends early — the counts below say what happened on the machine that
-# wrote the data. Where the slowest steps spend their time (building the Drake program, IPOPT)
-# is in the second table; the arithmetic of a step's NLP is small beside either.
+# depends on the machine and on the NLP solver. The benchmark `bench_governor` runs the turn four
+# times in one process: the same Drake program solved by IPOPT and by SNOPT, each without a limit
+# and with a budget of one slow period (0.2 s) per step, after which a step applies the next input
+# of its last solved plan (three in a row end the run). The counts below say what happened on the
+# machine that wrote the data; the second and third tables say where the slowest steps spend
+# their time (building the Drake program, the solver).
 
 # %%
 rt = perf.load("governor real time")
 show_table(gstudy.realtime_rows(rt), fmt={"median ms": ".1f", "p99 ms": ".1f", "worst ms": ".0f",
                                           "total cost": ".2f"})
-show_table(gstudy.slowest_rows(rt), fmt=".1f")
+show_table(gstudy.slowest_rows(rt, "ipopt"), fmt=".1f")
+show_table(gstudy.slowest_rows(rt, "snopt"), fmt=".1f")
 for name, r in rt["runs"].items():
     print(f"{name}: {r['certified_steps']} of {r['steps']} steps certified, "
           f"{r['within_period']} within the period")
-assert rt["runs"]["unlimited"]["certified_steps"] == rt["runs"]["unlimited"]["steps"]
+assert all(r["certified_steps"] == r["steps"] for k, r in rt["runs"].items() if "budget" not in k)
+snopt_ratio = rt["runs"]["ipopt"]["median_s"] / rt["runs"]["snopt"]["median_s"]
+print(f"median step, IPOPT / SNOPT: {snopt_ratio:.1f}x")
 
 # %% [markdown]
 # The governor's methods like for like: the same step problems (state, targets and previous point

@@ -4,12 +4,15 @@ slow period (governor paper, Sec. 3-4).
 The slow period of the example is ``N Delta = 0.2 s`` (``N = 2`` fast samples of 0.1 s, the
 sample time that the example's ``A = [[1, 0.1], [0, 1]]`` implies). Two receding runs of the
 dual route with exact fast-sample exclusion (:data:`ftcbook.governor.config.EXACT`) over the
-turn of ``pipelines/governor_run.py`` (200 slow steps), interleaved on the same machine:
+turn of ``pipelines/governor_run.py`` (200 slow steps), one after the other on the same machine,
+with the NLP solved by SNOPT (``EXACT``, the book's governor) and by IPOPT
+(:data:`ftcbook.governor.config.EXACT_IPOPT`, the same program):
 
-* ``unlimited``: no time budget (the run of ``governor_run``'s ``dual_exact``);
-* ``budget``: ``time_budget = 0.2 s`` per step; IPOPT gets what is left as ``max_wall_time``, and
-  a step whose budget is spent before an exact plan is found applies the shifted previous plan
-  (planned under the same exclusion, so still certified).
+* ``snopt`` / ``ipopt``: no time budget (``snopt`` is the run of ``governor_run``'s
+  ``dual_exact``);
+* ``ipopt_budget`` / ``snopt_budget``: ``time_budget = 0.2 s`` per step; the solver gets what is
+  left as its wall-clock limit (IPOPT ``max_wall_time``, SNOPT ``Time limit``), and a step whose
+  budget is spent before an exact plan is found applies the next input of the last solved plan.
 
 Recorded per run: solve time median / p99 / worst, how many steps met the period, the
 fallbacks, the certified steps and the total cost (22a), and for the
@@ -43,7 +46,7 @@ from ftcbook.book.manifest import library_sources, read_json, write_json, write_
 from ftcbook.fdi import example as ex
 from ftcbook.fdi.design import paper_design
 from ftcbook.governor.baseline_runs import solve_step
-from ftcbook.governor.config import EXACT
+from ftcbook.governor.config import EXACT, EXACT_IPOPT
 from ftcbook.governor.reference_governor import Governor
 from ftcbook.governor.runs import run_governor
 from ftcbook.governor.slow_model import circle_slow_reference, mapped_points
@@ -53,9 +56,13 @@ STEPS_PER_TURN = 200
 SAME_STEPS = tuple(range(1, STEPS_PER_TURN, 10)) + (49, 50, 51, 67, 68, 69)
 """Steps of the recorded run whose problems every method solves (every tenth, and the six where
 the plain dual's inter-samples come closest to the obstacles)."""
-SAME_METHODS = ("pointwise", "dual", "exact", "mpcc_scholtes", "mpcc_snopt", "milp")
+SAME_METHODS = ("pointwise", "dual", "exact", "exact_ipopt", "mpcc_scholtes", "mpcc_snopt",
+                "milp")
 PERIOD = ex.N_SLOW * 0.1
 """Slow period (s): ``N`` fast samples of the 0.1 s implied by the example's ``A``."""
+RUNS = {"ipopt": EXACT_IPOPT, "ipopt_budget": dataclasses.replace(EXACT_IPOPT, time_budget=PERIOD),
+        "snopt": EXACT, "snopt_budget": dataclasses.replace(EXACT, time_budget=PERIOD)}
+"""The receding runs of the turn (module docstring)."""
 
 
 def run_summary(run) -> dict:
@@ -64,7 +71,7 @@ def run_summary(run) -> dict:
     t = np.array([r.solve_time for r in recs])
     slow = np.argsort(t)[::-1][:5]
     return {
-        "steps": len(recs),
+        "steps": len(recs), "stopped": bool(run.stopped), "solver": run.config.nlp_solver,
         "median_s": float(np.median(t)), "p99_s": float(np.percentile(t, 99)),
         "max_s": float(t.max()),
         "within_period": int((t <= PERIOD).sum()),
@@ -74,6 +81,20 @@ def run_summary(run) -> dict:
         "slowest": [{"step": int(k), "time_s": float(t[k]), "phases": dict(recs[k].phases),
                      "detail": recs[k].detail} for k in slow],
     }
+
+
+def same_plans(a, b) -> dict:
+    """How far two unlimited runs' plans are apart: per step, the cost (22a) and
+    and the applied input; and the steps until the applied inputs first differ by 1e-6."""
+    n = min(len(a.records), len(b.records))
+    ca = np.array([r.cost for r in a.records[:n]])
+    cb = np.array([r.cost for r in b.records[:n]])
+    du = np.array([np.max(np.abs(np.asarray(ra.u) - np.asarray(rb.u)))
+                   for ra, rb in zip(a.records[:n], b.records[:n], strict=True)])
+    apart = np.flatnonzero(du > 1e-6)
+    return {"steps": n, "max_cost_diff": float(np.max(np.abs(ca - cb))),
+            "total_cost_ratio": float(ca.sum() / cb.sum()), "max_input_diff": float(du.max()),
+            "first_step_apart": int(apart[0]) if apart.size else None}
 
 
 def same_step_problems(design, runs: dict) -> list[tuple[int, dict]]:
@@ -98,7 +119,8 @@ def solve_same(method: str, govs: dict, a: dict) -> tuple[bool, float, float, fl
         sol = solve_step("milp", step_problem(govs["plain"], **a), time_limit=60.0)
         ok, cost, build = sol.status == "optimal", sol.cost, np.nan
     else:
-        gov, name = (govs["exact"], "dual") if method == "exact" else (govs["plain"], method)
+        gov, name = ((govs[method], "dual") if method.startswith("exact")
+                     else (govs["plain"], method))
         plan = gov.solve(name, a["x0"], a["r_x"], a["r_u"], xi_prev=a["xi_prev"],
                          u_prev=a["u_prev"], x_prev=a["x_prev"])
         ok, cost = plan.status == "optimal", plan.cost
@@ -108,7 +130,8 @@ def solve_same(method: str, govs: dict, a: dict) -> tuple[bool, float, float, fl
 
 def like_for_like(design, runs: dict) -> dict:
     """Every method of :data:`SAME_METHODS` on the same step problems (module docstring)."""
-    govs = {"plain": Governor(design), "exact": Governor(design, EXACT)}
+    govs = {"plain": Governor(design), "exact": Governor(design, EXACT),
+            "exact_ipopt": Governor(design, EXACT_IPOPT)}
     res = {m: [] for m in SAME_METHODS}
     for _, a in tqdm(same_step_problems(design, runs), desc="same step problems"):
         for m in SAME_METHODS:
@@ -136,16 +159,19 @@ def main(argv: list[str] | None = None) -> Path:
     if args.steps < 1:
         raise ValueError(f"--steps must be >= 1; got {args.steps}")
     design = paper_design()
-    configs = {"unlimited": EXACT, "budget": dataclasses.replace(EXACT, time_budget=PERIOD)}
     out = {"period_s": PERIOD, "machine": machine_info(), "runs": {}}
-    for name, cfg in configs.items():
-        run = run_governor("dual", args.steps, design, cfg, STEPS_PER_TURN, progress=True)
+    done = {}
+    for name, cfg in RUNS.items():
+        run = done[name] = run_governor("dual", args.steps, design, cfg, STEPS_PER_TURN,
+                                        progress=True)
         out["runs"][name] = run_summary(run)
         s = out["runs"][name]
         print(f"{name}: median {1e3 * s['median_s']:.1f} ms, p99 {1e3 * s['p99_s']:.1f} ms, "
               f"worst {1e3 * s['max_s']:.0f} ms; within {PERIOD} s: {s['within_period']}/"
               f"{s['steps']}; certified {s['certified_steps']}; cost {s['total_cost']:.2f}; "
               f"{s['statuses']}")
+    out["snopt_vs_ipopt"] = same_plans(done["snopt"], done["ipopt"])
+    print(f"SNOPT vs IPOPT plans: {out['snopt_vs_ipopt']}")
     out["same_steps"] = {"steps": list(SAME_STEPS),
                          "methods": like_for_like(design, read_json(args.runs, "pipelines"))}
     for m, r in out["same_steps"]["methods"].items():

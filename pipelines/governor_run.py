@@ -32,7 +32,7 @@ segment out of the obstacles, each as a point with its own separating line
 (:data:`ftcbook.governor.config.EXACT`, :mod:`ftcbook.governor.fast_samples`): the exact
 alternative to Remark 6's enlargement, its NLP started at the warm plan. ``dual_exact_qp`` is
 the same program started, like ``dual``, at the facet-fixed segment QP. Per-step phases
-(segment QP, NLP build, IPOPT) are recorded in ``timing.json``.
+(segment QP, NLP build, NLP solve) are recorded in ``timing.json``.
 
 ``dual_rate_limited`` adds the input-rate bound ``|u_{l+1} - u_l| <= RATE_BOUND`` to (22b): the
 rate bound that the a priori curvature bound of Remark 6 would need. It tests whether limiting
@@ -49,6 +49,7 @@ deterministic) and ``timing.json`` (solve times: wall clock, recorded but not co
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -135,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     runs, timing = {}, {}
     configs = {"pointwise": ("pointwise", GovernorConfig()), "dual": ("dual", GovernorConfig()),
                "dual_exact": ("dual", EXACT),
-               "dual_exact_qp": ("dual", GovernorConfig(fast_samples=True))}
+               "dual_exact_qp": ("dual", dataclasses.replace(EXACT, warm_start="segment_qp"))}
     for name, (method, cfg) in configs.items():
         run = run_governor(method, N_STEPS, design, cfg, STEPS_PER_TURN, progress=True)
         s, t = summary(run)

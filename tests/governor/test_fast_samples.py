@@ -72,19 +72,19 @@ def test_step_inter_samples_of_the_previous_segment(design):
 
 def test_exact_governor_certifies_where_the_segment_governor_does_not(design):
     """Up to step 51 (where the segment-only dual cuts a corner by curvature) every step of the
-    exact run is certified against the exact obstacles; started at the warm plan it is also
-    cheaper over these steps than the exact NLP started at the facet-fixed QP."""
+    exact run is certified against the exact obstacles; started at the warm plan it is no
+    costlier over these steps (to 0.1 %) than the exact NLP started at the facet-fixed QP."""
     plain = run_governor("dual", 53, design)
     exact = run_governor("dual", 53, design, EXACT)
-    from_qp = run_governor("dual", 53, design, GovernorConfig(fast_samples=True))
+    from_qp = run_governor("dual", 53, design, dataclasses.replace(EXACT, warm_start="segment_qp"))
     assert not plain.records[51].certified
     for run in (exact, from_qp):
         assert all(r.certified for r in run.records)
         assert all(r.status == "optimal" for r in run.records)
-    assert all(dict(r.phases)["ipopt solve"] > 0 for r in exact.records)
+    assert all(dict(r.phases)["snopt solve"] > 0 for r in exact.records)
     cost = {k: sum(r.cost for r in v.records) for k, v in
             {"plain": plain, "exact": exact, "qp": from_qp}.items()}
-    assert cost["exact"] < cost["qp"]
+    assert cost["exact"] <= cost["qp"] * (1 + 1e-3)
     assert cost["exact"] == pytest.approx(cost["plain"], rel=0.1)
 
 

@@ -155,12 +155,15 @@ class GovernorConfig:
             raise ValueError(f"fast_samples must be a bool; got {self.fast_samples!r}")
 
 
-EXACT = GovernorConfig(fast_samples=True, warm_start="direct",
-                      nlp_options=(("tol", 1e-6), ("mu_strategy", "adaptive")))
+EXACT = GovernorConfig(fast_samples=True, warm_start="direct", nlp_solver="snopt")
 """The book's recommended governor: the fast inter-samples kept out exactly, the NLP started
-at the warm plan, IPOPT to ``tol = 1e-6`` with the adaptive barrier update (the tolerance that
-keeps every step of the turn within the slow period; the certificate's margin 1e-2 is far
-above it)."""
+at the warm plan and solved by SNOPT (its default tolerances; the certificate's margin 1e-2 is
+far above them). SNOPT rather than IPOPT because it keeps every step of the turn within the
+slow period: the same program under IPOPT (:data:`EXACT_IPOPT`) is several times slower
+(``pipelines/bench_governor.py``)."""
+EXACT_IPOPT = GovernorConfig(fast_samples=True, warm_start="direct",
+                             nlp_options=(("tol", 1e-6), ("mu_strategy", "adaptive")))
+""":data:`EXACT` with the NLP solved by IPOPT to ``tol = 1e-6``, adaptive barrier update."""
 
 
 @dataclass(frozen=True)

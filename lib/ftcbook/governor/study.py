@@ -159,7 +159,7 @@ def realtime_rows(bench: dict) -> list[dict]:
     return rows
 
 
-def slowest_rows(bench: dict, run: str = "unlimited") -> list[dict]:
+def slowest_rows(bench: dict, run: str = "ipopt") -> list[dict]:
     """Where the slowest steps of one bench run spent their time (ms per phase)."""
     return [{"step": w["step"], "total ms": 1e3 * w["time_s"],
              **{f"{k} ms": 1e3 * v for k, v in w["phases"].items()}}
@@ -187,7 +187,8 @@ def mpcc_testbed_rows(testbed: dict, timing: dict) -> list[dict]:
 
 
 SAME_LABELS = {"pointwise": "point-wise", "dual": "dual (facet-QP start)",
-               "exact": "exact governor", "mpcc_scholtes": "MPCC, Scholtes / IPOPT",
+               "exact": "exact governor", "exact_ipopt": "exact governor, IPOPT",
+               "mpcc_scholtes": "MPCC, Scholtes / IPOPT",
                "mpcc_snopt": "MPCC, SNOPT complementarity", "milp": "big-M MILP (HiGHS)"}
 """Rows of :func:`same_step_rows` (methods of ``pipelines/bench_governor.py``)."""
 
