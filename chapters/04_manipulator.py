@@ -37,6 +37,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import display
 
+from ftcbook import rigor
 from ftcbook.arm import crosscheck, loop_studies, observer_sweep, observers, workspace
 from ftcbook.arm import figures as arm_figures
 from ftcbook.arm import kinematics as kin
@@ -53,6 +54,7 @@ from ftcbook.control import linear_design as ld
 claims = ClaimsTable("thesis")  # the "claims checked" table, filled as claims are proved
 claim = claims.add
 point, dist = irb120_point_mass(), irb120_distributed()
+rigorous = []   # (claim, float -max Re λ, Verdict) for the table of rigorous verdicts (Sec. 10)
 
 # %% [markdown]
 # ## 1. The model
@@ -516,10 +518,23 @@ claim("the scenario of figs 3.12–3.17 is stable with poles −5", "Sec. 3.6", 
 # \big)/2 > 0$; the Jacobian of the full closed loop (arm, controller and observers, by central
 # differences) must have the same one. Observer poles moved to $-12$ should make that pose, and
 # every pose of the grid, stable.
+#
+# Both Jacobians are also decided without rounding by `rigor.prove_hurwitz`: the Routh array of
+# the exact characteristic polynomial of the $12\times 12$ float matrix meets a non-positive
+# entry for the thesis's observer (stability refuted in rationals, and Arb's eigenvalue balls
+# put one eigenvalue strictly in the right half-plane) and none for poles at $-12$. The verdict
+# concerns the difference-quotient matrix the chapter computed, whose entries carry the
+# quotient's own error (of order $10^{-8}$ or less for a step of $10^{-6}$); a margin near $0.9$
+# either way is far beyond it.
 
 # %%
-ev_bad = ClosedLoop(point, point, K, full, q_bad).equilibrium_eigenvalues()
-ev_fast = ClosedLoop(point, point, K, fast, q_bad).equilibrium_eigenvalues()
+rest = np.column_stack([q_bad, np.zeros(3)])   # at rest on the set-point, estimate exact
+J_bad, J_fast = (lp.jacobian(lp.state(q_bad, np.zeros(3), rest)) for lp in
+                 (ClosedLoop(point, point, K, obs, q_bad) for obs in (full, fast)))
+ev_bad, ev_fast = np.linalg.eigvals(J_bad), np.linalg.eigvals(J_fast)
+hz_bad, hz_fast = rigor.prove_hurwitz(J_bad), rigor.prove_hurwitz(J_fast)
+rigorous += [("closed loop at the star, poles −5", -ev_bad.real.max(), hz_bad),
+             ("closed loop at the star, poles −12", -ev_fast.real.max(), hz_fast)]
 m_bad = stability_margin(point, q_bad, L)
 predicted = (-10 + np.sqrt(100 - 4 * m_bad)) / 2   # root of λ² + 10λ + margin
 print(f"at {np.degrees(q_bad).round(1)} °: margin {m_bad:.2f} (predicted largest eigenvalue "
@@ -528,8 +543,9 @@ print(f"at {np.degrees(q_bad).round(1)} °: margin {m_bad:.2f} (predicted larges
 assert m_bad < 0 and np.isclose(ev_bad.real.max(), predicted, atol=1e-4)
 claim("observer with poles at −5 suffices (separation)", "Sec. 3.4.3", "implicit",
       f"locally unstable at {100 * unstable:.0f} % of poses; every pose needs a double pole "
-      f"beyond −{p_needed:.2f}", "does not hold; corrected",
-      evidence=ev_fast.real.max() < 0 and 0.05 < unstable < 0.95 and p_needed < 12
+      f"beyond −{p_needed:.2f}; at the star refuted exactly (max Re λ ≥ {-hz_bad.bounds[1]:.4f}"
+      f"), poles −12 proved", "does not hold; corrected", evidence=ev_fast.real.max() < 0
+      and hz_bad.refuted and hz_fast.proved and 0.05 < unstable < 0.95 and p_needed < 12
       and loop_studies.margin_map(point, fast.G, n=121)[1].min() > 0)   # poles -12: every pose
 
 # %% [markdown]
@@ -606,6 +622,60 @@ claim("static error goes to zero, with model error", "Sec. 3.4.2", "zero",
 # error goes to zero" holds for the exact model only; a fault-tolerant design (the next
 # chapters) has to add integral action, higher gains or an estimate of the mismatch.
 #
+# ## 10. The stability of every gain, proved
+#
+# Each stability statement above rests on floating-point eigenvalues. Here every matrix whose
+# stability the chapter designs or states is decided again by `rigor.prove_hurwitz`, exactly:
+# the float entries are rationals, the characteristic polynomial is formed in FLINT's rationals,
+# and its Routh array is positive down the first column precisely when every root lies in the
+# open left half-plane. Arb's eigenvalue balls, an independent route, cross-check it and bound
+# the margin $-\max\operatorname{Re}\lambda$; they cannot isolate the double poles the observers
+# place (a defective eigenvalue), so there the exact test proves a margin of its own, by
+# running the same test on the polynomial shifted by a rational $\sigma$. The list: the
+# Ackermann gain's $A - BK$; the observers' $A - LC$ at $-5$, at $-12$ and at the sweep's third
+# double pole $-2$ (its $-5$ and $-12$ are the same matrices); the design loop of one joint in
+# $(x, \hat x)$, the loop the thesis assumes; the reduced-order observer at every pole the sweep
+# of Sec. 6 tries; and, from Sec. 7, the two Jacobians at the star and the one-mode error model
+# $\lambda^2 + l_1\lambda + (l_2 + \min s)$ there, which must be refuted for the thesis's
+# observer.
+
+# %%
+designs = {"A − BK (Ackermann, −1 ± j)": A - B @ K, "A − LC, poles −5 (thesis)": full.F,
+           "A − LC, poles −12": fast.F,
+           "A − LC, poles −2 (Sec. 6)": observers.full_order_observer(A, B, C, [-2.0, -2.0]).F,
+           "design loop of one joint, (x, x̂)": np.block([[A, -B @ K], [L @ C, full.F - B @ K]]),
+           **{f"reduced-order, pole {r['reduced-order pole']:g}": observers.reduced_order_observer(
+               A, B, C, [r["reduced-order pole"]]).F for r in sweep},
+           "error model at the star, poles −5": np.array([[0.0, 1.0], [-m_bad, -L[0, 0]]])}
+rigorous += [(what, -np.linalg.eigvals(M).real.max(), rigor.prove_hurwitz(M))
+             for what, M in designs.items()]
+rig_rows = [{"claim": what, "float −max Re λ": float(val), "rigorous verdict": v.status,
+             "proved margin": v.row()["lower"], "seconds": v.seconds} for what, val, v in rigorous]
+show_table(rig_rows, fmt={"float −max Re λ": ".10g", "proved margin": ".10g", "seconds": ".1e"})
+refuted = [w for w, _, v in rigorous if not v.proved]
+assert all(v.status != "undecided" for *_, v in rigorous)
+assert refuted == ["closed loop at the star, poles −5", "error model at the star, poles −5"]
+least, least_what = min((v.bounds[0], w) for w, _, v in rigorous if w not in refuted)
+seconds = sum(v.seconds for *_, v in rigorous)
+print(f"{len(rigorous)} rigorous checks, {seconds:.2f} s in all")
+claims.target("every gain of the chapter Hurwitz; the thesis's observer unstable at the star",
+              "issue 19", f"{len(rigorous) - 2} matrices proved Hurwitz exactly (least margin "
+              f"{least:.10g}, {least_what}); both at the star refuted exactly", "met (proved)",
+              evidence=least > 0 and all(v.bounds[1] < 0 for w, _, v in rigorous if w in refuted))
+
+# %% [markdown]
+# Every design is proved, with the margin it was designed for: $1$ for the controller's poles
+# $-1 \pm j$ and the pole itself for each reduced-order observer. For the double poles, where
+# the margin comes from the exact shifted test, it is the float estimate less one part in
+# $2^{30}$, about $10^{-9}$; at $-12$ the estimate is itself $10^{-7}$ short of the pole,
+# because the float gain splits the double root by about the square root of the rounding. The
+# floating-point column and the proved one agree wherever Arb decided. Both matrices at the
+# star are refuted, and their proved upper bounds of $-\max\operatorname{Re}\lambda$ are
+# negative: an eigenvalue lies in the right half-plane, which is what the instability of Sec. 7
+# says. No check is undecided, and the whole table takes the seconds printed above, most of
+# them spent by Arb failing to isolate the double poles before the exact test's own margin
+# takes over.
+#
 # ## Claims checked
 #
 # Some rows rest on readings rather than on printed numbers, and say so. The scenario of Sec. 6
@@ -613,11 +683,11 @@ claim("static error goes to zero, with model error", "Sec. 3.4.2", "zero",
 # that scenario rests on our arm's parameters, which the thesis does not list (a different arm
 # shifts the margins, not the mechanism); and the order of convergence of the two observers
 # rests on a reduced-order pole the thesis does not give, so those rows state where the order
-# flips instead of fixing one pole. The book's own benchmark target is listed apart, after the
-# source's claims.
+# flips instead of fixing one pole. The book's own targets (the benchmark, and the proofs of
+# Sec. 10) are listed apart, after the source's claims.
 
 # %%
-claims.expect(19, 1)
+claims.expect(19, 2)
 claims.show()
 
 # %% [markdown]
@@ -633,3 +703,5 @@ claims.show()
 # - A reduced-order observer designed and raced against the full-order one over both
 #   observers' poles, with and without the arm's gravity coupling; the sensitivity of the
 #   low-gain loop to model error, and the observer bias it causes, quantified.
+# - Every designed gain proved stable in exact arithmetic, and the instability of the thesis's
+#   observer at the pick-and-place set-point proved too (Sec. 10).

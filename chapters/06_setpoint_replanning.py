@@ -180,6 +180,70 @@ claims.add("errors converge to zero in finite time", "Lemma 2", "finite time",
 # for $\gamma<1$. So the manifold it uses is not a terminal attractor; $\gamma = 11/9$ is a mildly
 # nonlinear, slower-than-exponential sliding surface, and we keep it, since it is the robot's.
 #
+# ### The inner loop's gains, proved
+#
+# The inner loop has no matrix to test: its stability is that of two scalar maps, each a
+# per-step ratio. Off the manifold the reaching law (5.22) multiplies $s$ by $r(s) = 1 -
+# \alpha_1|s|^{a-1} - \alpha_2|s|^{b-1}$; on it, $e_1$ is multiplied by $1 - h\beta|e_1|^{\gamma-1}$
+# (the discrete form of (5.12)). A step shrinks the variable exactly when $|r| < 1$, the Schur
+# condition of the $1\times1$ matrix $[r]$. Each ratio is enclosed in Arb balls (every rounding
+# of the powers counted) and both ends of the enclosure go to `rigor.prove_schur_stable`; the
+# verdict is proved or refuted only when both ends agree, and then it holds for the exact ratio.
+# Two hand arguments turn points into ranges. $\alpha_1 s^{a-1} + \alpha_2 s^{b-1}$ is a sum of
+# two exponentials of $\log s$, hence convex in $\log s$ and positive, so $0 < 1 - r < 2$ at two
+# values of $|s|$ proves it between them: the reaching law contracts on the whole range from
+# twice the band of Sec. 2 to $0.99$ times its limit (the runs start at $|s| \le 2$, well
+# inside). And $h\beta|e_1|^{\gamma-1}$ grows with $|e_1|$, so the manifold's ratio proved at
+# $|e_1| = 1$ m holds below it, while it tends to 1 as $e_1 \to 0$: contraction without a
+# uniform rate, the asymptotic convergence of Sec. 3. At $1.05$ times the limit the ratio must
+# be refuted: there $|s|$ grows, the failure of "globally asymptotically stable".
+
+# %%
+from flint import arb, fmpq
+
+from ftcbook import rigor
+from ftcbook.rigor.verdict import arb_bounds
+
+
+def ratio_ends(x, terms):
+    """Floats enclosing 1 - sum c x^(n/m) over terms (c, n, m), x > 0, from Arb balls."""
+    return arb_bounds(1 - sum((arb(c) * arb(x) ** arb(fmpq(n, m)) for c, n, m in terms), arb(0)))
+
+# %% [markdown]
+# The two ratios as lists of terms $(c, n, m)$ for $c\,x^{n/m}$, and the four points at which
+# each is decided (the band and the limit are those computed in Sec. 2):
+
+# %%
+reach = [(tsm.alpha1, tsm.n1 - tsm.m1, tsm.m1), (tsm.alpha2, tsm.n2 - tsm.m2, tsm.m2)]
+slide = [(tsm.h * tsm.beta, tsm.q - tsm.p, tsm.p)]
+points = {"reaching law, |s| = 2 × band": (2 * band, reach),
+          "reaching law, |s| = 0.99 × limit": (0.99 * limit, reach),
+          "reaching law, |s| = 1.05 × limit": (1.05 * limit, reach),
+          "on the manifold, |e1| = 1 m": (1.0, slide)}
+rigorous = []   # (claim, float 1 − |ratio|, Verdict)
+for what, (x, terms) in points.items():
+    ends = [rigor.prove_schur_stable([[r]]) for r in ratio_ends(x, terms)]
+    ratio = 1 - sum(c * x ** (n / m) for c, n, m in terms)
+    rigorous.append((what, 1 - abs(ratio), rigor.all_of(f"|ratio| < 1, {what}", ends)))
+show_table([{"claim": w, "float 1 − |ratio|": f, "rigorous verdict": v.status,
+             "proved margin": v.row()["lower"], "seconds": v.seconds} for w, f, v in rigorous],
+           fmt={"float 1 − |ratio|": ".6g", "proved margin": ".6g", "seconds": ".1e"})
+assert all(len({e.status for e in v.witness["parts"]}) == 1 for *_, v in rigorous)
+assert [v.status for *_, v in rigorous] == ["proved", "proved", "refuted", "proved"]
+print(f"{len(rigorous)} rigorous checks, {sum(v.seconds for *_, v in rigorous):.3f} s in all")
+claims.target("The inner loop contracts on [2 band, 0.99 limit] and on the manifold", "issue 19",
+              f"proved (least 1 − |r| ≥ {min(v.bounds[0] for *_, v in rigorous if v.proved):.3g})"
+              f"; refuted at 1.05 × limit, |s| × ≥ {1 - rigorous[2][2].bounds[1]:.4f}/step",
+              "met (proved)", evidence=rigorous[2][2].bounds[1] < 0)
+
+# %% [markdown]
+# The proved margins equal the floating-point ones to every digit shown: the enclosures are a
+# few units of the last place wide, and the margins are of order $10^{-2}$ or more. So the
+# range the simulation of Sec. 2 suggested is now a theorem about these gains, and the
+# limit's other side is proved too. What stays unproved is what no ratio can give: that the
+# robot's whole loop, with the disturbance and the outer loop's offsets, keeps $|s|$ inside
+# that range; the runs of Secs. 4 and 6 show it does, in floating point.
+#
 # ## 4. Without re-planning: figs 5.4–5.7
 #
 # The disturbed robot under the inner loop alone. As in the thesis, the solid curves are every
@@ -648,10 +712,11 @@ claims.add("outer loop at one tenth of the inner rate (multi-rate, for the hardw
 # ## Claims checked
 #
 # Twenty-three rows check what the thesis states or shows, from its equations to its figures'
-# axes; the two benchmark targets of Sec. 7, which the book set itself, follow apart.
+# axes; the book's own targets follow apart: the proofs of the inner loop's contraction (Sec. 3)
+# and the two benchmark targets of Sec. 7.
 
 # %%
-claims.expect(23, 2)
+claims.expect(23, 3)
 claims.show()
 
 # %% [markdown]

@@ -50,6 +50,7 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ftcbook import rigor
 from ftcbook.arm.parameters import irb120_point_mass
 from ftcbook.book.claims import ClaimsTable
 from ftcbook.book.tables import show_table
@@ -515,6 +516,70 @@ claims.target("Weak gains push fast errors the wrong way; with k_v² ≥ k_p lea
 # $k_p = k_v \ge 3.5$ the front of fig. 4.7 is gone within a pass or two, and the slow growth of
 # the velocity error between figs 4.9 and 4.10 changes with it (Sec. 11).
 #
+# ### The feedback loops, proved stable
+#
+# Learning needs a stable feedback loop under it: the PD law is what holds the plant on the
+# reference while the CMAC is still wrong. With the ideal feed-forward (the inverse that the
+# learning approaches) the tracking error $e = p - p_d$ of the arm joint obeys, to first order,
+# $M_{22}\ddot e = -k_v\dot e - (k_p - G_2\sin p_d)\,e$: gravity softens the PD's stiffness
+# above the horizontal and stiffens it below; for the unit mass $G_2 = 0$. Each loop is decided
+# twice without rounding: the continuous matrix by the exact Routh test (`rigor.prove_hurwitz`)
+# and the Euler step $I + hA$ that the simulation really iterates by the exact Schur–Cohn test
+# (`rigor.prove_schur_stable`), both on the exact characteristic polynomial, with Arb's
+# eigenvalue balls as the cross-check and the source of the margin. For a fixed damping both
+# tests accept an interval of stiffness, so the two ends of the swing, $p_d = \pm 60°$, decide
+# every pose in between. The arm joint with the unit mass's gains should be refuted at the top.
+# (A stable matrix at every frozen pose is what "holding the joint" asks locally; it is not by
+# itself a proof that the time-varying loop is stable.)
+
+# %%
+def pd_matrix(kp, kv, m=1.0, g=0.0, p=0.0):
+    """The PD loop of a body M p'' + g cos p = x in (e, e'), linearised at the pose p."""
+    return np.array([[0.0, 1.0], [(g * np.sin(p) - kp) / m, -kv / m]])
+
+
+top = arm.amplitude
+loops = {"unit mass, k = 0.5": pd_matrix(setup.k, setup.k),
+         "unit mass, k = 3.5": pd_matrix(3.5, 3.5),
+         "arm joint, top (+60°)": pd_matrix(arm.kp, arm.kv, m22, g2, top),
+         "arm joint, bottom (−60°)": pd_matrix(arm.kp, arm.kv, m22, g2, -top),
+         "arm joint, k = 0.5, top": pd_matrix(setup.k, setup.k, m22, g2, top)}
+rigorous = []   # (claim, float margin, Verdict)
+for what, M in loops.items():
+    E = np.eye(2) + setup.h * M   # one Euler step of the loop as simulated
+    rigorous += [(f"{what}: Hurwitz", -np.linalg.eigvals(M).real.max(), rigor.prove_hurwitz(M)),
+                 (f"{what}: Euler step ρ < 1", 1 - np.abs(np.linalg.eigvals(E)).max(),
+                  rigor.prove_schur_stable(E))]
+
+# %% [markdown]
+# The table gives, for each loop, the floating-point margin (the distance of the spectrum from
+# the imaginary axis, or from the unit circle for the Euler step), the rigorous verdict, the
+# proved lower bound of the same measure and the seconds each proof took:
+
+# %%
+show_table([{"claim": w, "float margin": float(f), "rigorous verdict": v.status,
+             "proved margin": v.row()["lower"], "measure": v.measure, "seconds": v.seconds}
+            for w, f, v in rigorous], fmt={"float margin": ".6g", "proved margin": ".6g",
+                                           "seconds": ".1e"})
+bad = [v for w, _, v in rigorous if w.startswith("arm joint, k = 0.5")]
+good = [v for w, _, v in rigorous if not w.startswith("arm joint, k = 0.5")]
+assert all(v.proved for v in good) and all(v.refuted and v.bounds[1] < 0 for v in bad)
+print(f"{len(rigorous)} rigorous checks, {sum(v.seconds for *_, v in rigorous):.3f} s in all")
+least, least_what = min((v.bounds[0], w) for w, _, v in rigorous if v.proved)
+claims.target("Every PD loop the chapter runs is stable; the unit mass's gains not on the arm",
+              "issue 19", f"{len(good)} proved exactly (least margin {least:.2e}, {least_what})"
+              f"; k = 0.5 on the arm refuted, max Re λ ≥ {-bad[0].bounds[1]:.2f}", "met (proved)",
+              evidence=all(v.proved for v in good) and len(bad) == 2)
+
+# %% [markdown]
+# Every loop the chapter trains is stable with a proved margin, the continuous matrix and the
+# Euler step alike, and the step's margin $1 - \rho$ is, as it should be, about $h$ times the
+# continuous one. The tightest is the arm at the top of its swing: there gravity takes all but
+# a few per cent of the PD's stiffness, leaving a slow real pole near $-0.1$, so the chapter's
+# $\omega_n = 4$ rad/s is not generous. With the unit mass's gains the joint at the top is an
+# inverted pendulum, with a real eigenvalue near $+3.8$ proved to lie in the right half-plane:
+# the local reason why the first pass of Sec. 8 strays.
+#
 # ## 11. How far the verdicts rest on the lost digits and on the step model
 #
 # Every verdict above was reached under one reading of the scan. Here each is re-applied, with
@@ -636,7 +701,7 @@ for (what, where, *_), v in zip(list(claims.rows), verdicts.VERDICTS, strict=Tru
 # source. None of them is a claim of the thesis, and each is checked like one.
 
 # %%
-claims.expect(28, 11)
+claims.expect(28, 12)
 claims.show()
 
 # %% [markdown]
@@ -655,3 +720,6 @@ claims.show()
 #   weights are measured; and a frequency-domain reason why weak PD gains leave ripple.
 # - Every verdict re-tested under every reading one lost digit away from ours and under the
 #   other step model, with the loops of all readings trained together in one vectorised batch.
+# - Every PD loop under the learning proved stable in exact arithmetic, continuous and as the
+#   Euler step simulated (the arm joint at each frozen pose of its swing), and the unit mass's
+#   gains proved unstable at the top of the arm's swing.
