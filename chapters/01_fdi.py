@@ -98,6 +98,8 @@ try:
     lifted.require_invertible_theta(ex.C[0], ex.A, 1)
 except lifted.ThetaNotInvertible as err:
     print("tau = 1 refused:", err)
+else:
+    raise AssertionError("tau = 1 was accepted: Theta^1 is 1 x 2 and cannot be inverted")
 rho_paper = lifted.delayed_loop_spectral_radius(ex.A, ex.B, ex.K, ex.TAU)
 print(f"spectral radius of Gamma with the paper's K: {rho_paper:.4f}")
 shape_1 = "×".join(map(str, lifted.theta(ex.C[0], ex.A, 1).shape))
@@ -576,6 +578,13 @@ claims.add("violating (16) breaks the guarantee", "Sec. 3", "implied",
 # book set itself here: the speed of its invariant sets and the rigorous re-checks of issue 19
 # (its "proved" rows). The chapter asserts how many rows of each it
 # produces, so that a row lost to a branch not taken fails it.
+#
+# The column *rigorous* says, for each row that states a guarantee, what the exact re-check
+# decided: a status with the lower bound it proved (for a stability row, $1-\rho$ of the loop),
+# or where the proof sits in the chapter when it covers several objects at once. A blank cell
+# means the row states no guarantee that a proof could settle: a figure's scale, a count from a
+# simulation, a reading of the scan. Only the proved rows are guarantees in the strict sense; the
+# others are measurements, honest within their sampling.
 
 # %%
 show_table(rig_rows, fmt={"float margin": "+.2e", "proved margin": "+.3e", "seconds": ".3f"})

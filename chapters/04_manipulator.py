@@ -116,6 +116,8 @@ try:
     kin.inverse_kinematics(point, [1.2, 0.0, 0.0])
 except kin.UnreachableTargetError as err:
     print("refused:", err)
+else:
+    raise AssertionError("a target beyond the reach l2 + l3 was accepted")
 
 # %% [markdown]
 # This target has all four: two with joint 1 facing it and two with joint 1 turned by $\pi$,
