@@ -589,6 +589,11 @@ claims.add("V̇ = 0 only when e = 0", "below eq. 4.12, p. 65", "stated",
 # itself: that every certificate survives an independent numpy check, and what the certified
 # observer gain of Section 3 was expected to deliver in the loop. The chapter states how many
 # rows of each it produces, so a row lost to a skipped branch is an error, not a shorter table.
+#
+# A row that states a matrix property (a Hurwitz observer, a definite $P$, the sign of (4.22))
+# carries in its *rigorous* cell the verdict of the exact re-check above: "proved" with the
+# margin it proved, or "refuted" where the printed matrix fails, with the witness vector in the
+# row itself. The simulation rows (figures 4.2–4.5) are measurements of one run and stay blank.
 
 # %%
 claims.expect(22, 4)
