@@ -59,8 +59,25 @@ def test_ik_recovers_every_configuration(q1, q2, q3):
 
 
 def test_four_branches_inside_the_workspace():
-    p = np.array([0.1, 0.2, 0.05])  # close to the base: both joint-1 branches reach it
-    assert len(inverse_kinematics(ARM, p)) == 4
+    """Close to the base both joint-1 branches reach the target: four different solutions,
+    each put at the target by the forward kinematics, joint 1 facing it or turned by pi, and
+    each joint-1 branch with its elbow at +q3 and -q3 (the law of cosines' two roots)."""
+    p = np.array([0.1, 0.2, 0.05])
+    sols = inverse_kinematics(ARM, p)
+    assert sols.shape == (4, 3)
+    np.testing.assert_allclose(forward_kinematics(ARM, sols), np.tile(p, (4, 1)), atol=1e-12)
+    gaps = np.abs(wrap(sols[:, None, :] - sols[None, :, :])).max(axis=2) + 10 * np.eye(4)
+    assert gaps.min() > 0.1
+    facing = np.arctan2(-p[2], p[0])
+    np.testing.assert_allclose(np.sort(sols[:, 0]), np.sort([facing, facing, *2 * [wrap(
+        facing + np.pi)]]), atol=1e-12)
+    l1, l2, l3 = ARM.lengths
+    for q1, m in ((facing, np.hypot(p[0], p[2]) - l1), (wrap(facing + np.pi),
+                                                         -np.hypot(p[0], p[2]) - l1)):
+        branch = sols[np.abs(wrap(sols[:, 0] - q1)) < 1e-9]
+        c3 = (m**2 + p[1] ** 2 - l2**2 - l3**2) / (2 * l2 * l3)
+        np.testing.assert_allclose(np.sort(branch[:, 2]), [-np.arccos(c3), np.arccos(c3)],
+                                   atol=1e-12)
 
 
 def test_unreachable_target_raises():

@@ -153,3 +153,15 @@ def test_non_invertible_input_gain_is_refused_and_matrix_gain_works():
     with pytest.raises(ValueError, match="controller assumes"):
         simulate(HolonomicRobot(h=0.01), TSM, np.zeros((4, 2)), np.zeros((3, 2)),
                  np.zeros((2, 2)))
+
+
+def test_discrete_manifold_times_by_hand():
+    """de1/dt = -beta sig(e1)^gamma from |e0| to tol: (|e0|^(1-g) - tol^(1-g))/(beta (1-g))."""
+    assert time_to_reach(-1.0, 2.0, 0.5) == pytest.approx(1.0, rel=1e-15)
+    assert time_to_reach(1.0, 2.0, 0.5, tol=0.25) == pytest.approx(0.5, rel=1e-15)
+    assert time_to_reach(1.0, 2.0, 1.0, tol=np.exp(-4)) == pytest.approx(2.0, rel=1e-14)
+    assert time_to_reach(1.0, 2.0, 11 / 9, tol=0.5) == pytest.approx(
+        (2 ** (2 / 9) - 1) * 9 / 4, rel=1e-14)
+    assert time_to_reach(1.0, 2.0, 11 / 9) == np.inf
+    # eq. (5.14) as printed: -(1/beta) |e0|^(1-g)/(1-g) = -8^(2/3)/(2 * 2/3) = -3
+    assert convergence_time_printed(-8.0, 2.0, 1 / 3) == pytest.approx(-3.0, rel=1e-14)

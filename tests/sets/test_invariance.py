@@ -248,3 +248,19 @@ def test_parallelotope_facets_in_closed_form(seed, n):
     singular = G.copy()
     singular[:, -1] = singular[:, 0]
     assert _facets(singular) is None and _facets(G[:, :-1]) is None
+
+
+@pytest.mark.parametrize("generators, want", [
+    ([[1.0, 0.0, 1.0, 2.0], [0.0, 1.0, 1.0, 2.0]], 3),           # (1, 1) and (2, 2) merge: C(3, 1)
+    ([[1.0, 0.0, 1.0, 1.0, 0.0], [0.0, 1.0, 1.0, -1.0, 0.0]], 4),  # zero generator dropped: C(4, 1)
+    ([[1.0, 0.0, 0.0, 1.0, 2.0], [0.0, 1.0, 0.0, 3.0, -1.0], [0.0, 0.0, 1.0, 2.0, 5.0]], 10),
+])
+def test_facet_subsets_counts_the_reduced_generator_subsets(generators, want):
+    """C(m, d-1) for the m non-parallel generators of a d-dimensional zonotope; a generic
+    zonotope has twice as many facets (checked against the H-representation)."""
+    from ftcbook.sets.invariance import facet_subsets
+
+    Z = Zonotope(np.zeros(len(generators)), np.array(generators, dtype=float))
+    assert facet_subsets(Z) == want
+    H, _ = Z.halfspaces()
+    assert H.shape[0] == 2 * want

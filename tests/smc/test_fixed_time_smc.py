@@ -23,8 +23,10 @@ def test_manifold_uses_real_odd_powers(e1, e2):
     assert np.isclose(s, real, rtol=1e-12, atol=1e-12) and np.isfinite(s)
 
 
-@given(st.floats(-2, 2), st.floats(-2, 2), st.floats(-2, 2), st.floats(0.5, 1.5),
-       st.floats(-1, 1))
+# finite differences are poor where |e2|^(2/5) has no derivative: e2 stays away from 0, so that
+# every drawn example asserts (an `if` around the assertion let examples pass untested)
+@given(st.floats(-2, 2), st.floats(-2, 2).filter(lambda v: abs(v) > 1e-3), st.floats(-2, 2),
+       st.floats(0.5, 1.5), st.floats(-1, 1))
 def test_law_gives_the_reaching_dynamics(e1, e2, f, g, d):
     """ds/dt along de2/dt = f + g u + d equals -mu (b1 s^x1 + b2 s^x2), eq. (4.12)."""
     u = TSM.control(e1, e2, f, g, 0.0, d)
@@ -33,8 +35,7 @@ def test_law_gives_the_reaching_dynamics(e1, e2, f, g, d):
     ds = (TSM.manifold(e1 + h * e2, e2 + h * de2)
           - TSM.manifold(e1 - h * e2, e2 - h * de2)) / (2 * h)
     expected = -TSM.guard(e2) * TSM.reaching(TSM.manifold(e1, e2))
-    if abs(e2) > 1e-3:  # finite differences are poor where |e2|^(2/5) has no derivative
-        assert np.isclose(ds, expected, rtol=1e-4, atol=1e-5)
+    assert np.isclose(ds, expected, rtol=1e-4, atol=1e-5)
 
 
 def test_guard_is_continuous_and_its_ratio_bounded():

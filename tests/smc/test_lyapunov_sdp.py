@@ -18,6 +18,21 @@ def test_printed_matrices_give_the_printed_eigenvalues():
     assert chk["min_eig_P"] < 0 and chk["residual_PE_C"] == 0.0
 
 
+def test_verify_reports_the_largest_residual_and_the_symmetric_part():
+    """P E - C^T = (0.5, 0.1): the residual is the larger entry; min eig of [[1, 2.5],
+    [2.5, 3.1]] is (4.1 - sqrt(4.1^2 - 4 (3.1 - 2.5^2)))/2. An asymmetric P counts by its
+    symmetric part ([[1, 2.15], [2.15, 2.8]] below), its residual (0.3, -0.2) by the larger."""
+    chk = ls.verify([[1.0, 2.5], [2.5, 3.1]], E, C)
+    assert chk["residual_PE_C"] == pytest.approx(0.5, rel=1e-12)
+    assert chk["min_eig_P"] == pytest.approx((4.1 - np.sqrt(4.1**2 - 4 * (3.1 - 6.25))) / 2,
+                                             rel=1e-12)
+    assert "min_eig_M" not in chk
+    skew = ls.verify([[1.0, 2.3], [2.0, 2.8]], E, C)
+    assert skew["residual_PE_C"] == pytest.approx(0.3, rel=1e-12)
+    assert skew["min_eig_P"] == pytest.approx((3.8 - np.sqrt(3.8**2 - 4 * (2.8 - 2.15**2))) / 2,
+                                              rel=1e-12)
+
+
 def test_assumption1_certificate_is_reverified():
     cert = ls.assumption1(E, C)
     eig = np.linalg.eigvalsh(cert.P)

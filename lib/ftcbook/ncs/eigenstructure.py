@@ -189,6 +189,14 @@ def _observer_gain(A: NDArray[np.float64], Cr: NDArray[np.float64], poles: NDArr
         if counts.max() > np.linalg.matrix_rank(Cr):
             raise ValueError("a pole repeated more often than the number of independent outputs "
                              "cannot be placed; spread the requested eigenvalues")
+    U, sv, _ = np.linalg.svd(Cr)
+    rank = int((sv > 1e-9 * sv[0]).sum())
+    if rank < Cr.shape[0]:
+        # place_poles needs a full-rank output matrix: place with the rank-many independent
+        # combinations Ur' Cr of the outputs and map the gain back (K = Kr Ur')
+        Ur = U[:, :rank]
+        res = place_poles(A.T, (Ur.T @ Cr).T, poles)
+        return np.real_if_close(res.gain_matrix.T @ Ur.T).astype(float)
     res = place_poles(A.T, Cr.T, poles)
     return np.real_if_close(res.gain_matrix.T).astype(float)
 
