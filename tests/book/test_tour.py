@@ -57,7 +57,9 @@ def test_users_and_usage_on_the_real_tree():
     assert {"learning.study", "learning.figures", "book.claims"} <= use[chapters[0].stem]
     rows, subs, m = tour.usage_matrix(chapters)
     assert rows == [chapters[0].stem, "pipelines/", "tests/"] and subs == tour.subpackages()
-    assert m[0, subs.index("learning")] == 2 and m[0, subs.index("sets")] == 0
+    # learning is imported directly (2); sets only through rigor (1); governor not at all (0)
+    assert m[0, subs.index("learning")] == 2 and m[0, subs.index("rigor")] == 2
+    assert m[0, subs.index("sets")] == 1 and m[0, subs.index("governor")] == 0
     assert set(np.unique(m)) <= {0, 1, 2}
     rows = tour.subpackage_rows(chapters, {chapters[0].stem: "learning"})
     learning = rows["learning/"]
