@@ -77,3 +77,15 @@ def test_an_array_seed_resumes_from_the_store_as_its_list(tmp_path):
 def test_bad_seeds_are_refused(bad):
     with pytest.raises(ValueError, match="seed must be a non-negative int"):
         run(bad, 3, 1)
+
+
+@pytest.mark.parametrize("bad", [1.0, 2.5, True, [True], np.True_, "7", b"7", [], [-1], [[1, 2]],
+                                 np.random.SeedSequence(3), None, {1: 2}])
+def test_a_seed_of_the_wrong_kind_is_refused_by_name(bad):
+    """Anything but a non-negative int or a non-empty sequence of them is a ValueError that
+    names ``seed`` (a bool is not the seed 1; a SeedSequence is not iterable)."""
+    from ftcbook.book.campaign import chunk_seed
+
+    with pytest.raises(ValueError, match="seed must be"):
+        chunk_seed(bad, 0)
+    assert chunk_seed([0, 1], 2).entropy == [0, 1] and chunk_seed(np.int64(5), 1).entropy == [5]

@@ -122,9 +122,21 @@ def scheduler_address(scheduler: str | None = None) -> str:
     return value if value else LOCAL
 
 
+def _is_int(w: object) -> bool:
+    """An int or numpy integer that is not a bool (``True`` is not the seed 1)."""
+    return isinstance(w, (int, np.integer)) and not isinstance(w, (bool, np.bool_))
+
+
 def _seed_words(seed: Seed) -> tuple[int, ...]:
-    words = (seed,) if isinstance(seed, (int, np.integer)) else tuple(seed)
-    if not words or not all(isinstance(w, (int, np.integer)) and w >= 0 for w in words):
+    """The seed's non-negative integer words; ``ValueError`` naming ``seed`` for anything else
+    (a float, a bool, a string, a ``SeedSequence``, an empty or nested sequence)."""
+    if _is_int(seed):
+        words: tuple = (seed,)
+    elif isinstance(seed, (Sequence, np.ndarray)) and not isinstance(seed, (str, bytes)):
+        words = tuple(seed)
+    else:
+        words = ()
+    if not words or not all(_is_int(w) and w >= 0 for w in words):
         raise ValueError(f"seed must be a non-negative int or a non-empty sequence of them; "
                          f"got {seed!r}")
     return tuple(int(w) for w in words)
