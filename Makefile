@@ -10,19 +10,23 @@ export MPLBACKEND := Agg
 MANIFESTS := data/manipulator/workspace_manipulator.manifest.json data/fdi/fdi_campaign.manifest.json \
 	data/governor/governor_run.manifest.json data/governor/governor_fdi_loop.manifest.json \
 	data/ncs/ncs_detection.manifest.json data/replanning/replanning_study.manifest.json \
-	data/mpcc/mpcc_testbed.manifest.json
+	data/mpcc/mpcc_testbed.manifest.json data/governor/governor_proofs.manifest.json
 # Run by `make pipelines` but not compared: SCIP stops one step at its wall-clock time limit, so
 # its bounds there depend on the machine's speed.
 UNVERIFIED_MANIFESTS := data/governor/governor_baselines.manifest.json
 BENCH_MANIFESTS := data/manipulator/bench_manipulator.manifest.json data/fdi/bench_rpi.manifest.json \
 	data/campaign/bench_campaign.manifest.json data/governor/bench_governor.manifest.json \
 	data/replanning/bench_replanning.manifest.json
+# Mutation testing of the library (issue 20): about an hour on 2 cores, so neither `make test` nor
+# `make pipelines` runs it; the mutation appendix reports it as measured at the library state it
+# records (`make mutate`).
+MUTATION_MANIFEST := data/mutation/mutation.manifest.json
 # Campaigns run on a local dask.distributed cluster, or on the scheduler given here
 # (`make pipelines DASK_SCHEDULER=tcp://host:8786`; `sync` runs them in process).
 DASK_SCHEDULER ?=
 export FTCBOOK_DASK_SCHEDULER := $(DASK_SCHEDULER)
 
-.PHONY: help book test lint browser pipelines bench verify clean distclean FORCE
+.PHONY: help book test lint browser pipelines bench mutate verify clean distclean FORCE
 
 help:  ## list the targets
 	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 12
@@ -51,6 +55,7 @@ FORCE:
 data/governor/governor_fdi_loop.manifest.json: data/governor/governor_run.manifest.json
 data/governor/governor_baselines.manifest.json: data/governor/governor_run.manifest.json
 data/governor/bench_governor.manifest.json: data/governor/governor_run.manifest.json
+data/governor/governor_proofs.manifest.json: data/governor/governor_run.manifest.json
 
 book: $(STAMP) pipelines  ## create .venv if needed, run changed pipelines, execute and render the book
 	$(PY) -m ftcbook.book.build --out build/html
@@ -77,6 +82,9 @@ bench: $(STAMP)  ## re-run every benchmark pipeline now (the book's own build ti
 	$(PY) pipelines/bench_governor.py --out data/governor
 	$(PY) pipelines/bench_replanning.py --out data/replanning
 	$(PY) pipelines/bench_book.py --out data/book
+
+mutate: $(STAMP)  ## mutation testing of the library: a seeded sample per module, about an hour
+	nice -n 19 $(PY) pipelines/mutation.py --out $(dir $(MUTATION_MANIFEST))
 
 verify: $(STAMP)  ## re-run the deterministic pipelines into a temp dir and compare with the manifests
 	@tmp=$$(mktemp -d); status=0; \

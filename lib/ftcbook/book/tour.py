@@ -22,7 +22,8 @@ from ftcbook.book.manifest import stale_inputs
 ROOT = layout.ROOT
 LIBRARY = layout.LIBRARY
 MAKE_GROUPS = {"MANIFESTS": "verified", "UNVERIFIED_MANIFESTS": "run, not compared",
-               "BENCH_MANIFESTS": "benchmark"}
+               "BENCH_MANIFESTS": "benchmark",
+               "MUTATION_MANIFEST": "mutation testing (make mutate)"}
 
 
 def module_name(relative: str) -> str:
