@@ -82,7 +82,7 @@ def test_manifest_inputs_in_short():
 def test_pipeline_rows_from_a_tree(tmp_path):
     (tmp_path / "Makefile").write_text("MANIFESTS := data/x/p.manifest.json \\\n"
                                        "\tdata/x/q.manifest.json\nUNVERIFIED_MANIFESTS :=\n"
-                                       "BENCH_MANIFESTS :=\n")
+                                       "BENCH_MANIFESTS :=\nMUTATION_MANIFEST :=\n")
     assert tour.make_groups(tmp_path / "Makefile") == {"p.manifest.json": "verified",
                                                        "q.manifest.json": "verified"}
     (tmp_path / "data" / "x").mkdir(parents=True)
