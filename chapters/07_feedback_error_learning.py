@@ -678,7 +678,7 @@ assert [k for k, sm in summary.items() if sm.step_model is False] == \
 # readings that touch it keep it (and which break it), and whether it survives the impulse step.
 
 # %%
-assert len(claims) == len(verdicts.VERDICTS)  # the rows above, in the order of VERDICTS
+# the rows above are in the order of VERDICTS; zip(strict=True) refuses a count that differs
 for (what, where, *_), v in zip(list(claims.rows), verdicts.VERDICTS, strict=True):
     sm = summary[v.key]
     claims.add(f"Sensitivity: {what.replace(chr(92) + '|', '|')}", where,

@@ -50,6 +50,8 @@
 # moved since.
 
 # %%
+from collections import Counter
+
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -136,7 +138,8 @@ assert all(r["mutants"] <= scores["per module"] for r in rows.values())
 # modules`: files importing the modules that import it; `no test`: none, so every edit
 # survives untested), the mutants, how many were killed (timeouts included) and survived, how
 # many survivors are judged equivalent, the two scores, and the kills by kind. The total row
-# is checked against the sum of the rows.
+# is checked against the sum of the rows, and every row against a recount of the per-mutant
+# records (`mutants.json`).
 
 # %%
 COUNTS = ["mutants", "killed", "survived", "equivalent", "assertion", "exception", "timeout"]
@@ -144,12 +147,14 @@ table = {m: {"tests": scores["selection"]["lib/ftcbook/" + m]["via"], **r} for m
 show_table({**table, "**total**": {"tests": "", **total}}, ["tests", *COUNTS[:4], "score",
            "score non-equivalent", *COUNTS[4:]], index="module",
            fmt={"score": ".2f", "score non-equivalent": ".2f"})
-for k in COUNTS:
-    assert total[k] == sum(r[k] for r in rows.values()), k
-for r in [*rows.values(), total]:
-    assert r["killed"] + r["survived"] == r["mutants"]
-    assert r["assertion"] + r["exception"] + r["timeout"] == r["killed"]
-    assert abs(r["score"] - r["killed"] / r["mutants"]) < 1e-9
+recount = {m: Counter() for m in rows}   # the scores recounted from the per-mutant records
+for m in mutants:
+    if m["outcome"] in ("killed", "timeout", "survived"):
+        c = recount[m["module"].removeprefix("lib/ftcbook/")]
+        c["mutants"] += 1
+        c.update(["survived"] if m["outcome"] == "survived" else ["killed", m["kind"]])
+assert all(rows[k][f] == c[f] for k, c in recount.items() for f in COUNTS if f != "equivalent")
+assert all(total[f] == sum(r[f] for r in rows.values()) for f in COUNTS)
 se = np.sqrt(total["score"] * (1 - total["score"]) / total["mutants"])
 print(f"total raw score {total['score']:.3f} ± {se:.3f} (one standard error of the sample)")
 untested = [m for m, t in table.items() if t["tests"] == "no test"]

@@ -225,8 +225,7 @@ def test_make_mutate_stands_apart_and_its_committed_data_match():
     recipe = re.search(r"^mutate: \$\(STAMP\) +## .+\n\t(.+)$", text, re.M)[1]
     assert "pipelines/mutation.py --out $(dir $(MUTATION_MANIFEST))" in recipe
     path = ROOT / manifest
-    if not path.exists():
-        pytest.skip("no mutation data committed yet")
+    assert path.exists(), "the mutation data are committed; run `make mutate`"
     man = json.loads(path.read_text())
     assert man["pipeline"] == "mutation" and man["seed"] is not None
     data = {n: mf.read_json(path.parent / n, "mutate") for n in [*man["artifacts"], *man["timing"]]}
