@@ -21,7 +21,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from ftcbook.book.manifest import library_sources, read_json, write_json, write_manifest
 from ftcbook.fdi import example as ex
@@ -31,8 +30,6 @@ from ftcbook.rigor import book_checks
 
 RUN = "dual_exact"
 """The run of ``runs.json`` whose steps are proved (the exact governor)."""
-BATCH = 10
-"""Steps proved per call (progress granularity)."""
 
 
 def step_row(k: int, v) -> dict:
@@ -57,13 +54,10 @@ def main(argv: list[str] | None = None) -> int:
     model = slow_model(ex.A, ex.B, ex.N_SLOW)
     run = read_json(args.runs, "pipelines")["runs"][RUN]
     n = len(run["records"])
-    rows, seconds = [], []
-    for lo in tqdm(range(0, n, BATCH), desc="proving steps"):
-        steps = list(range(lo, min(n, lo + BATCH)))
-        for k, v in zip(steps, book_checks.prove_run_steps(design, model, run, steps),
-                        strict=True):
-            rows.append(step_row(k, v))
-            seconds.append(v.seconds)
+    # one call: the mapped points, fast outputs and exact obstacles are built once for all steps
+    verdicts = book_checks.prove_run_steps(design, model, run, list(range(n)))
+    rows = [step_row(k, v) for k, v in enumerate(verdicts)]
+    seconds = [v.seconds for v in verdicts]
     counts = {s: sum(r["status"] == s for r in rows) for s in ("proved", "refuted", "undecided")}
     lowers = [r["lower"] for r in rows if r["status"] == "proved"]
     result = {"run": RUN, "steps": n, "counts": counts,
