@@ -70,10 +70,14 @@ assert all(r["cores"] is None or r["cores"] >= 1 for r in machines)
 # per state; the same recursion generated to C by CasADi (`ftcbook.arm.compiled_dynamics`) is set
 # against Pinocchio compiled from the `pin` wheel's headers and looped in C++, at batch sizes from
 # 1 to $10^5$, both through our Python call (validation included) and as the bare C loop. *ours /
-# peer* below 1 means ours is faster. The *floor* is the flop count of the generated torque over
-# the scalar multiply-add rate measured in the same run: no code doing these operations one at a
-# time can be faster. The targets: at most the compiled peer's time at every batch size, a fixed
-# cost per call under 2 µs, and within 2× of the floor.
+# peer* below 1 means ours is faster. Our Python call enters the C through a small CPython
+# extension compiled with it (`ftcbook.arm.entry_points`), and the batch loop takes the sines and
+# cosines of a chunk of states four at a time through glibc's vector library
+# (`ftcbook.arm.vector_trig`). The *floor* is the flop count of the generated torque over the
+# scalar multiply-add rate measured in the same run: no code doing these operations one at a time
+# can be faster, and since it counts the sines and cosines as free it lies below what any
+# implementation reaches. The targets: at most the compiled peer's time at every batch size, a
+# fixed cost per call under 2 µs, and within 2× of the floor.
 
 # %%
 bm = perf.load("manipulator dynamics")

@@ -9,13 +9,15 @@ centrifugal term ``V(q, qd)``, gravity ``G(q)`` and the forward dynamics
 ``qdd = M^{-1}(tau - V - G)`` of eq. (3.26) (an explicit 3 x 3 Cholesky solve: ``M`` is symmetric
 positive definite). A loop over states in C is appended to each, so that a batch costs one call.
 
-The file is compiled once with the system C compiler (``$CC`` or ``gcc``, ``-O3 -march=native``)
-into a shared object cached under ``build/casadi/`` (or ``$FTCBOOK_CASADI_CACHE``), named by a hash
-of the source and flags, and called through :mod:`ctypes`; batches of up to :data:`CAPACITY`
-states are copied into a buffer of the library's own, so that no pointer is converted (a
-``casadi.external`` Function costs several microseconds per call, this route 1-2 us for a state).
-Without a C compiler every function falls back to the numpy route, with one warning. The numpy
-route stays the reference (Craig 2005, Sec. 6.5; Featherstone 2008, Sec. 5.3).
+The batch loops take the sines and cosines of a chunk of states at once (:mod:`.vector_trig`;
+four angles per AVX2 call where glibc's vector library is there), then evaluate the states. The
+file is compiled once with the system C compiler (``$CC`` or ``gcc``, ``-O3 -march=native``) into
+a shared object cached under ``build/casadi/`` (or ``$FTCBOOK_CASADI_CACHE``), named by a hash of
+the source and flags, and called from Python by a small CPython extension compiled into it, or
+through :mod:`ctypes` where Python's headers are missing (:mod:`.entry_points`; a
+``casadi.external`` Function costs several microseconds per call, the extension ~0.3 us for a
+state). Without a C compiler every function falls back to the numpy route, with one warning. The
+numpy route stays the reference (Craig 2005, Sec. 6.5; Featherstone 2008, Sec. 5.3).
 """
 
 from __future__ import annotations
@@ -32,7 +34,9 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ftcbook.arm import entry_points as ep
 from ftcbook.arm import newton_euler as ne
+from ftcbook.arm import vector_trig as vt
 from ftcbook.arm.parameters import R_FIXED, ArmParameters
 from ftcbook.book.checks import as_batch, instance, same_batch
 
@@ -45,7 +49,7 @@ FUNCTIONS = {"tau": ("q", "qd", "qdd"), "tau_nog": ("q", "qd", "qdd"), "mass": (
 _PREFIX = "ftc_arm_"
 CAPACITY = 1024
 """Largest batch copied into the library's own buffer; larger ones are passed in place."""
-_F64, _ONE = np.dtype(np.float64), (3,)
+_F64 = np.dtype(np.float64)
 
 
 def _fixed_rotations() -> NDArray[np.float64]:
@@ -54,10 +58,11 @@ def _fixed_rotations() -> NDArray[np.float64]:
     return np.where(np.abs(R_FIXED) < 1e-15, 0.0, np.round(R_FIXED, 15))
 
 
-def _rnea_sx(arm: ArmParameters, q, qd, qdd, gravity: bool):
+def _rnea_sx(arm: ArmParameters, trig, qd, qdd, gravity: bool):
     """Outward recursion (3.7)-(3.11), (3.15) and inward recursion (3.12), (3.16), (3.17) on SX.
 
-    ``q, qd, qdd`` are 3-vectors of SX (symbols or constants); returns ``tau`` (3 x 1 SX).
+    ``trig = (cos q, sin q)``, ``qd``, ``qdd`` are 3-vectors of SX (symbols or constants);
+    returns ``tau`` (3 x 1 SX).
     Frame ``i`` is turned from frame ``i-1`` by ``R_FIXED[i] R_z(q_i)``; gravity is an upward
     acceleration of the base (world ``y`` up), as in :func:`ftcbook.arm.newton_euler._rnea`.
     """
@@ -68,7 +73,7 @@ def _rnea_sx(arm: ArmParameters, q, qd, qdd, gravity: bool):
     vd = ca.SX(np.array([0.0, arm.gravity if gravity else 0.0, 0.0]))
     rot, F, N = [], [], []
     for i in range(3):
-        c, s = ca.cos(q[i]), ca.sin(q[i])
+        c, s = trig[0][i], trig[1][i]
         R = ca.mtimes(ca.SX(fixed[i]), ca.vertcat(ca.horzcat(c, -s, 0), ca.horzcat(s, c, 0),
                                                    ca.horzcat(0, 0, 1)))
         P, Pc = ca.SX(arm.origins[i]), ca.SX(arm.com[i])
@@ -110,26 +115,30 @@ def _cholesky_solve(M, b):
     return ca.vertcat(*x)
 
 
-def sx_functions(arm: ArmParameters) -> dict:
+def sx_functions(arm: ArmParameters, trig_inputs: bool = False) -> dict:
     """The CasADi ``SX`` Functions of :data:`FUNCTIONS` for ``arm`` (after ``ca.cse``).
 
     Each maps 3-vectors to a 3-vector, except ``mass``, whose output is ``M(q)`` transposed
-    (so that CasADi's column-major storage reads as numpy's row-major ``M``).
+    (so that CasADi's column-major storage reads as numpy's row-major ``M``). With
+    ``trig_inputs`` the first input ``q`` is replaced by two, ``cos q`` and ``sin q`` (named
+    ``name_cs``; the batch loops compute them for many states at once, :mod:`.vector_trig`).
     """
     import casadi as ca
 
     instance(arm, ArmParameters, "arm")
-    q, qd, qdd, tau = (ca.SX.sym(n, 3) for n in ("q", "qd", "qdd", "tau"))
+    q, qd, qdd, tau, c, s = (ca.SX.sym(n, 3) for n in ("q", "qd", "qdd", "tau", "c", "s"))
+    trig = (c, s) if trig_inputs else (ca.cos(q), ca.sin(q))
     zero = ca.SX.zeros(3)
-    cols = [_rnea_sx(arm, q, zero, ca.SX(np.eye(3)[j]), False) for j in range(3)]
+    cols = [_rnea_sx(arm, trig, zero, ca.SX(np.eye(3)[j]), False) for j in range(3)]
     M = ca.horzcat(*cols)                         # M[i, j]: torque i for a unit qdd_j
-    h = _rnea_sx(arm, q, qd, zero, True)          # V + G
-    out = {"tau": ([q, qd, qdd], _rnea_sx(arm, q, qd, qdd, True)),
-           "tau_nog": ([q, qd, qdd], _rnea_sx(arm, q, qd, qdd, False)),
-           "mass": ([q], M.T), "bias": ([q, qd], _rnea_sx(arm, q, qd, zero, False)),
-           "grav": ([q], _rnea_sx(arm, q, zero, zero, True)),
-           "fd": ([q, qd, tau], _cholesky_solve(M, tau - h))}
-    return {name: ca.Function(_PREFIX + name, args, [ca.cse(expr)])
+    h = _rnea_sx(arm, trig, qd, zero, True)       # V + G
+    out = {"tau": ([qd, qdd], _rnea_sx(arm, trig, qd, qdd, True)),
+           "tau_nog": ([qd, qdd], _rnea_sx(arm, trig, qd, qdd, False)),
+           "mass": ([], M.T), "bias": ([qd], _rnea_sx(arm, trig, qd, zero, False)),
+           "grav": ([], _rnea_sx(arm, trig, zero, zero, True)),
+           "fd": ([qd, tau], _cholesky_solve(M, tau - h))}
+    first, suffix = ([c, s], "_cs") if trig_inputs else ([q], "")
+    return {name: ca.Function(_PREFIX + name + suffix, first + args, [ca.cse(expr)])
             for name, (args, expr) in out.items()}
 
 
@@ -154,59 +163,52 @@ def operation_counts(arm: ArmParameters) -> dict[str, dict[str, int]]:
 
 
 def _wrapper(name: str, fn) -> str:
-    """C loop over ``n`` states of the generated ``fn``; inputs and outputs are row-major
-    ``(n, 3)`` (``(n, 3, 3)`` for the mass matrix) arrays. Returns nonzero on failure."""
-    n_in, size = len(FUNCTIONS[name]), fn.nnz_out(0)
+    """C loop over ``n`` states of the generated ``fn`` (the ``name_cs`` version): per chunk of
+    :data:`~ftcbook.arm.vector_trig.CHUNK` states the cosines and sines of all their angles
+    first, then the states one by one; inputs and outputs are row-major ``(n, 3)`` (``(n, 3, 3)``
+    for the mass matrix) arrays. Returns nonzero on failure."""
+    n_in, size, chunk = len(FUNCTIONS[name]), fn.nnz_out(0), vt.CHUNK
     params = ", ".join(f"const casadi_real* x{k}" for k in range(n_in))
-    args = " ".join(f"arg[{k}] = x{k} + 3 * k;" for k in range(n_in))
-    return (f"\nint {_PREFIX}{name}_loop({params}, casadi_real* y, long long n) {{\n"
-            f"  const casadi_real* arg[{max(fn.sz_arg(), n_in)}]; "
-            f"casadi_real* res[{max(fn.sz_res(), 1)}];\n"
-            f"  casadi_int iw[{fn.sz_iw() + 1}]; casadi_real w[{fn.sz_w() + 1}];\n"
-            f"  for (long long k = 0; k < n; ++k) {{\n    {args} res[0] = y + {size} * k;\n"
-            f"    if ({_PREFIX}{name}(arg, res, iw, w, 0)) return 1;\n  }}\n  return 0;\n}}\n")
+    rest = "".join(f" arg[{k + 1}] = x{k} + 3 * j;" for k in range(1, n_in))
+    return f"""
+int {_PREFIX}{name}_loop({params}, casadi_real* y, long long n) {{
+  const casadi_real* arg[{max(fn.sz_arg(), n_in + 1)}]; casadi_real* res[{max(fn.sz_res(), 1)}];
+  casadi_int iw[{fn.sz_iw() + 1}]; casadi_real w[{fn.sz_w() + 1}];
+  casadi_real c[{3 * chunk}], s[{3 * chunk}];
+  for (long long k0 = 0; k0 < n; k0 += {chunk}) {{
+    long long m = n - k0 < {chunk} ? n - k0 : {chunk};
+    {_PREFIX}sincos(x0 + 3 * k0, c, s, 3 * m);
+    for (long long k = 0; k < m; ++k) {{
+      long long j = k0 + k;
+      arg[0] = c + 3 * k; arg[1] = s + 3 * k;{rest} res[0] = y + {size} * j;
+      if ({_PREFIX}{name}_cs(arg, res, iw, w, 0)) return 1;
+    }}
+  }}
+  return 0;
+}}
+"""
 
 
-def _buffers() -> str:
-    """The library's own buffer (three ``(CAPACITY, 3)`` inputs, then the output) and a test for
-    non-finite entries (all exponent bits set) that the compiler can vectorise (no early exit)."""
-    return (f"\n#include <string.h>\nstatic casadi_real {_PREFIX}io[{18 * CAPACITY}];\n"
-            f"void* {_PREFIX}buffer(void) {{ return {_PREFIX}io; }}\n"
-            f"static int {_PREFIX}nonfinite(const casadi_real* x, long long m) {{\n"
-            f"  unsigned long long bad = 0, u;\n"
-            f"  for (long long i = 0; i < m; ++i) {{\n"
-            f"    memcpy(&u, x + i, sizeof u); bad |= (~u & 0x7ff0000000000000ULL) == 0;\n  }}\n"
-            f"  return bad != 0;\n}}\n")
-
-
-def _buffered(name: str) -> str:
-    """``name_buf(n)``: the first ``n`` states of the buffers' inputs, each checked finite before
-    anything is evaluated (returns ``1 + k`` for the first input ``k`` that is not), evaluated into
-    the output buffer; ``name_one()`` is ``n = 1``, without an argument for ctypes to convert."""
-    n_in = len(FUNCTIONS[name])
-    ins = ", ".join(f"{_PREFIX}io + {3 * CAPACITY * k}" for k in range(n_in))
-    return (f"\nint {_PREFIX}{name}_buf(long long n) {{\n"
-            f"  if (n < 0 || n > {CAPACITY}) return -1;\n"
-            f"  for (int k = 0; k < {n_in}; ++k)\n"
-            f"    if ({_PREFIX}nonfinite({_PREFIX}io + {3 * CAPACITY} * k, 3 * n)) return 1 + k;\n"
-            f"  return {_PREFIX}{name}_loop({ins}, {_PREFIX}io + {9 * CAPACITY}, n) ? -2 : 0;\n}}\n"
-            f"int {_PREFIX}{name}_one(void) {{ return {_PREFIX}{name}_buf(1); }}\n")
-
-
-def c_source(arm: ArmParameters) -> str:
-    """The generated C of :func:`sx_functions` with one batch loop per function appended, and the
-    buffered entry points of :func:`_buffered`."""
+def c_source(arm: ArmParameters, python: bool = False) -> str:
+    """The generated C of :func:`sx_functions` with one batch loop per function appended, the
+    buffered entry points of :func:`ftcbook.arm.entry_points.buffered_c` and, if ``python``, the
+    CPython extension of :func:`ftcbook.arm.entry_points.extension_c`."""
     import casadi as ca
 
-    fns = sx_functions(arm)
+    fns, loops = sx_functions(arm), sx_functions(arm, trig_inputs=True)
     with tempfile.TemporaryDirectory() as tmp:
         gen = ca.CodeGenerator("arm_dynamics.c", {"with_header": False})
-        for fn in fns.values():
+        for fn in (*fns.values(), *loops.values()):
             gen.add(fn)
         path = Path(gen.generate(tmp + os.sep))
         source = path.read_text()
-    return source + "".join(_wrapper(name, fn) for name, fn in fns.items()) + _buffers() \
-        + "".join(_buffered(name) for name in fns)
+    source += vt.c_source(_PREFIX) + "".join(_wrapper(name, fn) for name, fn in loops.items()) \
+        + ep.buffers_c(_PREFIX, CAPACITY) \
+        + "".join(ep.buffered_c(_PREFIX, name, len(FUNCTIONS[name]), CAPACITY) for name in fns)
+    if python:
+        source = ep.PYTHON_HEADER + source + ep.extension_c(
+            _PREFIX, {k: len(v) for k, v in FUNCTIONS.items()}, ("mass",))
+    return source
 
 
 def compiler() -> str | None:
@@ -251,27 +253,39 @@ def build(source: str, cc: str, flags: tuple[str, ...] = CFLAGS, suffix: str = "
 
 
 class CompiledDynamics:
-    """The compiled functions of one arm, called through :mod:`ctypes`.
+    """The compiled functions of one arm, called from Python by one of two routes.
 
     Methods mirror :mod:`ftcbook.arm.newton_euler`: states ``(3,)`` or ``(B, 3)``, validated
-    (shape, finiteness) before anything is evaluated. Arrays of up to :data:`CAPACITY` states are
-    copied into the library's own buffer (shared by the objects of one arm: not thread-safe) and
-    evaluated by entry points with no pointer to convert (ctypes takes ~0.15 us for each), which
-    check them finite first; see :func:`_entry`.
+    (shape, finiteness) before anything is evaluated. ``route`` (:mod:`ftcbook.arm.entry_points`):
+    ``'extension'`` compiles a CPython extension into the library (Python's headers needed) whose
+    functions take float64 C-contiguous arrays with no copy and no ctypes; ``'ctypes'`` copies up
+    to :data:`CAPACITY` states into the library's own buffer (shared by the objects of one arm:
+    not thread-safe); ``'auto'`` is the first that this machine can build. Other inputs (lists,
+    strided views, other dtypes) are converted and validated by :meth:`_call` on either route.
 
     Raises
     ------
     RuntimeError
-        If there is no C compiler or compilation fails.
+        If there is no C compiler, compilation fails, or ``route='extension'`` without headers.
+    ValueError
+        If ``route`` is not one of the three.
     """
 
-    def __init__(self, arm: ArmParameters) -> None:
+    def __init__(self, arm: ArmParameters, route: str = "auto") -> None:
         instance(arm, ArmParameters, "arm")
+        if route not in ("auto", "extension", "ctypes"):
+            raise ValueError(f"route must be 'auto', 'extension' or 'ctypes'; got {route!r}")
         cc = compiler()
         if cc is None:
             raise RuntimeError("no C compiler found ($CC, gcc or cc)")
-        self.arm = arm
-        self.library = build(c_source(arm), cc)
+        includes = ep.include_flags() if route != "ctypes" else None
+        if route == "extension" and includes is None:
+            raise RuntimeError("route='extension' needs Python.h, which is not installed")
+        self.arm, self.route = arm, "ctypes" if includes is None else "extension"
+        flags = CFLAGS + ((vt.DEFINE,) if vt.available(cc, CFLAGS) else ())
+        self.vector_trig = vt.DEFINE in flags
+        self.library = build(c_source(arm, python=includes is not None), cc,
+                             flags + (includes or ()))
         self._lib = ctypes.CDLL(str(self.library))
         pylib = ctypes.PyDLL(str(self.library))     # keeps the GIL: for the short buffered calls
         self._loops, self._one, self._buf = {}, {}, {}
@@ -289,7 +303,13 @@ class CompiledDynamics:
         self._in, out = io[:9 * CAPACITY].reshape(3, CAPACITY, 3), io[9 * CAPACITY:]
         vectors, matrices = out[:3 * CAPACITY].reshape(CAPACITY, 3), out.reshape(CAPACITY, 3, 3)
         self._outs = {name: matrices if name == "mass" else vectors for name in FUNCTIONS}
-        self._fast = {name: _entry(self, name) for name in FUNCTIONS}
+        if self.route == "extension":
+            ext = ep.load_extension(self.library, [
+                lambda *xs, n=name: self._call(n, xs) for name in FUNCTIONS])
+            self._fast = {name: getattr(ext, name) for name in FUNCTIONS}
+        else:
+            self._fast = {name: ep.ctypes_entry(self, name, len(inputs), CAPACITY)
+                          for name, inputs in FUNCTIONS.items()}
 
     def external(self, name: str):
         """The compiled function ``name`` (of :data:`FUNCTIONS`) as a ``casadi.external``."""
@@ -298,7 +318,7 @@ class CompiledDynamics:
         return ca.external(_PREFIX + name, str(self.library))
 
     def _call(self, name: str, xs: tuple) -> NDArray[np.float64]:
-        """``name`` on inputs :func:`_entry` does not take, validated by
+        """``name`` on inputs the entry points do not take, validated by
         :func:`ftcbook.book.checks.as_batch` unless finite C-contiguous float64 ``(B, 3)``."""
         single, ins, names = False, xs, FUNCTIONS[name]
         if not all(type(a) is np.ndarray and a.dtype is _F64 and a.ndim == 2 and a.shape[1] == 3
@@ -337,75 +357,6 @@ class CompiledDynamics:
     def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
         """``qdd = M^{-1}(tau - V - G)`` (3.26), by a Cholesky solve in the generated code."""
         return self._fast["fd"](q, qd, tau)
-
-
-def _entry(dyn: CompiledDynamics, name: str):
-    """``name`` of ``dyn`` as a function of its inputs: arrays of one shape, ``(3,)`` or ``(B, 3)``
-    with ``B <= CAPACITY``, are copied (converted to float64 as :func:`numpy.asarray` would) into
-    the library's buffer and evaluated by ``name_one()`` or ``name_buf(B)``, which check them
-    finite before evaluating; anything else, or a non-finite input (status ``1 + k``), goes
-    through ``dyn._call`` (looked up then), which raises the ``ValueError`` naming it.
-
-    Written out for one, two and three inputs: a loop over the inputs would cost more than the
-    rest of the call (1-2 us for a single state).
-    """
-    one, buf, out = dyn._one[name], dyn._buf[name], dyn._outs[name]
-    b0, b1, b2 = dyn._in
-    r0, r1, r2, y = b0[0], b1[0], b2[0], out[0]
-    if len(FUNCTIONS[name]) == 1:
-        def fast(a):
-            try:
-                shape = a.shape
-                if shape == _ONE:
-                    r0[...] = a
-                    if not one():
-                        return y.copy()
-                elif len(shape) == 2 and shape[1] == 3 and shape[0] <= CAPACITY:
-                    b0[:shape[0]] = a
-                    if not buf(shape[0]):
-                        return out[:shape[0]].copy()
-            except (AttributeError, TypeError, ValueError):   # not numeric arrays
-                pass
-            return dyn._call(name, (a,))
-    elif len(FUNCTIONS[name]) == 2:
-        def fast(a, b):
-            try:
-                shape = a.shape
-                if shape == _ONE == b.shape:
-                    r0[...] = a
-                    r1[...] = b
-                    if not one():
-                        return y.copy()
-                elif shape == b.shape and len(shape) == 2 and shape[1] == 3 \
-                        and shape[0] <= CAPACITY:
-                    b0[:shape[0]] = a
-                    b1[:shape[0]] = b
-                    if not buf(shape[0]):
-                        return out[:shape[0]].copy()
-            except (AttributeError, TypeError, ValueError):
-                pass
-            return dyn._call(name, (a, b))
-    else:
-        def fast(a, b, c):
-            try:
-                shape = a.shape
-                if shape == _ONE == b.shape == c.shape:
-                    r0[...] = a
-                    r1[...] = b
-                    r2[...] = c
-                    if not one():
-                        return y.copy()
-                elif shape == b.shape == c.shape and len(shape) == 2 and shape[1] == 3 \
-                        and shape[0] <= CAPACITY:
-                    b0[:shape[0]] = a
-                    b1[:shape[0]] = b
-                    b2[:shape[0]] = c
-                    if not buf(shape[0]):
-                        return out[:shape[0]].copy()
-            except (AttributeError, TypeError, ValueError):
-                pass
-            return dyn._call(name, (a, b, c))
-    return fast
 
 
 _COMPILED: dict[tuple, CompiledDynamics | None] = {}
