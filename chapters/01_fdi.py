@@ -32,6 +32,7 @@ from ftcbook.fdi.references import circle_reference, setpoint_reference
 from ftcbook.fdi.residual_terms import lemma2_readings
 from ftcbook.fdi.separation import obstacle_in_state_plane, separation_margins
 from ftcbook.rigor import all_of, book_checks, prove_schur_stable
+from ftcbook.rigor.tail import prove_tail_construction
 
 claims = ClaimsTable("paper")  # the "claims checked" table, filled as claims are proved
 
@@ -200,6 +201,28 @@ print("homothety (Raković–Fiacchini idea): smallest invariant scaling of each
 eps_max = max(S.eps for S in (*design.estimation, design.tracking))
 
 # %% [markdown]
+# **The 4-D tracking set, proved by its construction.** $S^\tau_z$ has hundreds of generators in
+# $\mathbb R^4$, millions of facet subsets: too many for the exact facet test below. Its
+# disturbance $\Psi\Delta$ has rank 3, so `mrpi_outer` builds it as $F_s\oplus\Gamma^s X$ with
+# $X$ invariant for the full-dimensional $\Psi\Delta\oplus rB_\infty$. That construction is
+# proved instead, in exact rationals for the same $s$ and $s_x$: $\Gamma^{s_x}W'\subseteq aW'$
+# with $a<1$ on the exact facets of $W'$ (seven generators) makes $X$ invariant (Raković et al.
+# 2005), hence the exact set invariant and a superset of the minimal one; its accuracy is
+# recomputed exactly, and every exact generator is matched with the float generator it was merged
+# into, which bounds, per coordinate, how far the exact set reaches beyond the float one.
+
+# %%
+tail_v = prove_tail_construction(design.Gamma, design.estimation_box.cartesian_product(design.W),
+                                 design.Psi, design.tracking)
+tail_delta, tail_eps = (float(tail_v.witness[k]) for k in ("delta", "eps_exact"))
+print(tail_v)
+print(f"s_x = {tail_v.witness['s_x']}, a = {float(tail_v.witness['a']):.6f}; exact ε "
+      f"{tail_eps:.6e} (float {design.tracking.eps:.6e}); exact set within "
+      f"{tail_delta:.1e} of the float S^τ_z per coordinate")
+assert tail_v.proved and tail_delta < 1e-9
+assert tail_eps <= design.tracking.eps * (1 + 1e-12)
+
+# %% [markdown]
 # **Rigorous re-check.** The margins above are of the size of rounding, so they prove nothing by
 # themselves. `ftcbook.rigor` decides each claim again in exact rationals (every float is one):
 # the inclusion $\Gamma\Omega\oplus\Psi\Delta\subseteq\Omega$ on exact facet normals, the
@@ -225,7 +248,8 @@ claims.add("RPI sets S~^i and S^τ_z (Raković–Fiacchini)", "Sec. 2.3, Fig. 2"
            and all(g <= 1 + 1e-9 for g in homo),
            proved=f"{3 - len(refuted)} of 3 S~^i proved as computed, all after scaling by "
            f"≤ 1 + {max(pr.gamma for pr in proofs) - 1:.0e}; their ε proved (below); the "
-           "4-D S^τ_z not re-checked")
+           f"4-D S^τ_z by its construction (invariant, ε {tail_eps:.3e}), the float set "
+           f"within {tail_delta:.0e} of it")
 above = {i: proofs[i].eps_excess(design.estimation[i].eps) for i in eps_bad}
 print("refuted as computed:", [f"S~^{i + 1}" for i in refuted], "; printed ε refuted:",
       {f"S~^{i + 1}": f"exact ε above it by {r:.1e} (relative)" for i, r in above.items()})
