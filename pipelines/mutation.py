@@ -28,8 +28,9 @@ copy of the tree it measured).
 
 Artifacts in ``--out``: ``mutants.json`` (every mutant: module, line, edit, outcome, kill kind),
 ``scores.json`` (per module and total, the selection, the settings), ``library_state.json``
-(SHA-256 of every module measured and every test file run: what the results are for), and the
-timing artifact ``timing.json``. Not part of ``make pipelines``: the run takes about an hour
+(SHA-256 of every module measured and every test file run: what the results are for), the
+previous run's three files as ``previous_*.json`` when it measured another state, and the timing
+artifact ``timing.json``. Not part of ``make pipelines``: the run takes about an hour
 and is reported as measured at the library state it records.
 
     python pipelines/mutation.py --out data/mutation
@@ -317,6 +318,19 @@ def main() -> None:
                   time.perf_counter() - start, tree)
 
 
+def keep_previous(out: Path, state: dict) -> list[Path]:
+    """The earlier run's ``scores.json``, ``mutants.json`` and ``library_state.json``, copied to
+    ``previous_<name>`` when it measured another library state (so the appendix can set the two
+    runs side by side); the paths of the ``previous_`` files there are."""
+    names = ("scores.json", "mutants.json", "library_state.json")
+    old = out / "library_state.json"
+    if old.exists() and json.loads(old.read_text()) != json.loads(json.dumps(state)):
+        for n in names:
+            if (out / n).exists():
+                shutil.copy2(out / n, out / f"previous_{n}")
+    return [out / f"previous_{n}" for n in names if (out / f"previous_{n}").exists()]
+
+
 def write_outputs(args, rows, seconds, base, selection, limits, equivalent, modules, every,
                   wall, tree) -> None:
     """The artifacts and the manifest (module docstring)."""
@@ -347,8 +361,9 @@ def write_outputs(args, rows, seconds, base, selection, limits, equivalent, modu
                              for t, b in base.items()},
               "mutant s": dict(sorted(seconds.items())), "limit s": limits,
               "load average": list(os.getloadavg())}
-    arts = [write_json(out / "mutants.json", rows), write_json(out / "scores.json", scores),
-            write_json(out / "library_state.json", state)]
+    arts = keep_previous(out, state)
+    arts += [write_json(out / "mutants.json", rows), write_json(out / "scores.json", scores),
+             write_json(out / "library_state.json", state)]
     write_manifest(out, "mutation", [Path(__file__)], arts, seed=SEED,
                    timing=[write_json(out / "timing.json", timing)])
     total = scores["rows"].get("total", {})
