@@ -184,8 +184,17 @@ class Cache:
         self.data = {} if fresh or not path.exists() else json.loads(path.read_text())
 
     def key(self, files: list[str]) -> str:
-        digests = [sha256(self.tree / f) for f in (*files, "tests/conftest.py")]
+        """Digest of the files' contents, in sorted order: the order the tests ran in (quickest
+        first, by baseline times that vary between runs) does not change what was run."""
+        digests = [sha256(self.tree / f) for f in (*sorted(files), "tests/conftest.py")]
         return hashlib.sha256(" ".join(digests).encode()).hexdigest()
+
+    def forget_failed_baselines(self) -> None:
+        """Drop every cached baseline that failed: a test file can fail because of what it reads
+        (a chapter, the Makefile), which its key does not cover, so a failure is never reused."""
+        for name in [n for n, e in self.data.items() if n.startswith("baseline ")
+                     and (e["run"]["report"] or {}).get("exitstatus") != 0]:
+            del self.data[name]
 
     def get(self, name: str, files: list[str]) -> dict | None:
         hit = self.data.get(name)
@@ -311,6 +320,7 @@ def main() -> None:
     wanted = sorted({t for m, sel in mu.tests_for(tree, sorted({c.module for c in chosen}))
                      .items() for t in sel["tests"]})
     runner, cache = Runner(copies), Cache(work / "cache.json", args.fresh, tree)
+    cache.forget_failed_baselines()
     base = baseline(runner, cache, wanted)
     selection, limits = select(modules, base, tree)
     rows, seconds = mutate(runner, cache, chosen, selection, limits)

@@ -131,6 +131,7 @@ def test_workspace_rows():
     rows = workspace.thesis_ik_rows({"thesis": {"repaired": r}, "n_reachable": 5324,
                                      "max_fk_error_m": 4.4e-13})
     assert rows[0]["exact (error < 1 µm)"] == "85.5 %" and rows[0]["median error"] == "1.14e-16 m"
+    assert rows[0]["exact where target in front of joint 2 and forearm outward"] == "100.0 %"
     assert rows[1]["exact (error < 1 µm)"] == "100 % of 5324 reachable targets"
     (d,) = workspace.drake_ik_rows([{"solver": "ipopt", "targets": 10, "solved": 9,
                                      "max_fk_error_m": 1e-8, "max_gap_to_a_branch_rad": 1e-5,
@@ -148,6 +149,23 @@ def test_figures_keep_the_thesis_numbers():
     fig3d = arm_figures.arm_poses_figure(POINT, run, [0.3, 0.3, 0.0], frames=(0, 10, 20))
     assert fig3d.axes[0].get_title() == "cf. fig. 3.11: the arm at t = 0, 1, 2 s"
     assert np.allclose(arm_figures.arm_points(POINT, np.zeros(3))[-1], [0.934, 0, 0])
+    plt.close("all")
+
+
+def test_figures_draw_the_run():
+    """The time axes say how much of the run is shown (its last time), and the 3-D tool path is
+    the forward kinematics of the run drawn as (x, z, y): y, up, on the vertical axis."""
+    full = full_order_observer(A, B, C, [-5.0, -5.0])
+    run = simulate(POINT, POINT, K, full, Q0, np.zeros((3, 2)), np.zeros(3), t_final=2.0,
+                   n_samples=21)
+    fig = arm_figures.observer_loop_figure(run, t_max=1.5)
+    assert [ax.get_xlabel() for ax in fig.axes[3:]] == ["time (s)  [first 1.5 s of 2 s shown]"] * 3
+    np.testing.assert_allclose(fig.axes[0].lines[0].get_xydata(),
+                               np.column_stack([run.t, np.degrees(run.q[:, 0])]))
+    fig3d = arm_figures.arm_poses_figure(POINT, run, [0.3, 0.3, 0.0], frames=(0, 10))
+    (path,) = [line for line in fig3d.axes[0].lines if line.get_label() == "tool path"]
+    tool = kin.forward_kinematics(POINT, run.q)
+    np.testing.assert_allclose(np.array(path.get_data_3d()).T, tool[:, [0, 2, 1]])
     plt.close("all")
 
 

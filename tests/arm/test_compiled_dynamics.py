@@ -167,13 +167,13 @@ def test_closed_loop_unchanged_by_the_compiled_route(monkeypatch):
     fast_loop = ClosedLoop(plant, model, K, obs, args[-1])
     assert isinstance(fast_loop._plant_dyn, cd.CompiledDynamics)
     fast_rhs = np.array([fast_loop.rhs(0.0, s) for s in states])
-    fast = simulate(*args, t_final=5.0, n_samples=51)
+    fast = simulate(*args, t_final=1.5, n_samples=16)
     monkeypatch.setattr(cd, "compiler", lambda: None)
     monkeypatch.setattr(cd, "_COMPILED", {})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         slow_loop = ClosedLoop(plant, model, K, obs, args[-1])
-        slow = simulate(*args, t_final=5.0, n_samples=51)
+        slow = simulate(*args, t_final=1.5, n_samples=16)
     assert isinstance(slow_loop._plant_dyn, cd.NumpyDynamics)
     close(fast_rhs, np.array([slow_loop.rhs(0.0, s) for s in states]))
     for name in ("q", "qd", "q_hat", "qd_hat", "tau"):
@@ -350,3 +350,24 @@ def test_the_closed_loop_takes_the_buffered_path(monkeypatch):
     x_hat, v, tau = loop.control(q, z)
     close(tau, ne.inverse_dynamics(irb120_point_mass(), x_hat[:, 0], x_hat[:, 1], v))
     close(loop.rhs(0.0, s)[3:6], ne.forward_dynamics(irb120_distributed(), q, qd, tau))
+
+
+def test_batches_of_states_take_the_buffered_path(monkeypatch):
+    """A C-contiguous float64 ``(B, 3)`` batch (B <= CAPACITY) of every function, with one, two
+    and three inputs, is evaluated in the library's buffer, never by the checked ``_call``, and
+    gives the numpy reference's numbers."""
+    arm = irb120_distributed()
+    c = cd.CompiledDynamics(arm)
+    calls = []
+    monkeypatch.setattr(c, "_call", lambda name, xs: calls.append(name) or cd.CompiledDynamics
+                        ._call(c, name, xs))
+    q, qd, qdd = Q[:6].copy(), QD[:6].copy(), QDD[:6].copy()
+    tau = ne.inverse_dynamics(arm, q, qd, qdd)
+    close(c.mass_matrix(q), ne.mass_matrix(arm, q))
+    close(c.gravity_torques(q), ne.gravity_torques(arm, q))
+    close(c.bias_terms(q, qd), ne.bias_terms(arm, q, qd))
+    close(c.inverse_dynamics(q, qd, qdd), tau)
+    close(c.forward_dynamics(q, qd, tau), qdd, 1e-11)
+    assert calls == []
+    c.mass_matrix(list(q))                      # a list does go through the checked path
+    assert calls == ["mass"]

@@ -78,6 +78,8 @@ def test_extension_takes_arrays_without_the_python_path(routes, monkeypatch):
     ((np.array([0.1, np.nan, 0.0]), Q[0], Q[0]), "q must be finite"),
     ((Q[0], Q[0], np.array([0.0, np.inf, 0.0])), "qdd must be finite"),
     ((Q[0][:2], Q[0], Q[0]), r"q must have shape \(3,\) or \(B, 3\)"),
+    ((Q[0][:1], Q[0], Q[0]), r"q must have shape \(3,\) or \(B, 3\)"),   # would broadcast
+    ((Q[0], QD[0], np.float64(1.0)), r"qdd must have shape"),
     ((Q[:2], Q[:3], Q[:2]), "batch sizes differ"),
     ((np.zeros((2, 4)), Q[:2], Q[:2]), "q must have shape"),
 ])
@@ -124,3 +126,14 @@ def test_the_probe_tells_whether_avx2_vectors_run():
     if cpu.exists():
         assert vt.available(cc, cd.CFLAGS) == (" avx2" in cpu.read_text())
     assert cd.compiled(ARM).vector_trig == vt.available(cc, cd.CFLAGS)
+
+
+def test_a_single_first_input_makes_the_result_single(routes):
+    """States given as one ``(3,)`` input and ``(1, 3)`` batches of one are the same states:
+    the first input decides whether the result is a single state, on either route."""
+    for dyn in routes.values():
+        one = dyn.inverse_dynamics(Q[0], QD[0], QDD[0])
+        mixed = dyn.inverse_dynamics(list(Q[0]), [list(QD[0])], [list(QDD[0])])
+        assert mixed.shape == (3,)
+        np.testing.assert_array_equal(mixed, one)
+        assert dyn.inverse_dynamics([list(Q[0])], list(QD[0]), list(QDD[0])).shape == (1, 3)

@@ -180,3 +180,22 @@ def test_bad_input(models: Models) -> None:
         drake_inverse_kinematics(m.arm, [0.5, 0.0], np.zeros(3))
     with pytest.raises(ValueError, match="solver"):
         drake_inverse_kinematics(m.arm, [0.5, 0.0, 0.0], np.zeros(3), solver="cplex")
+
+
+def test_plant_frames_are_named_by_joint(models: Models) -> None:
+    """Joint ``i`` (1..3) hangs from the frame ``joint_i_parent``, fixed on link ``i - 1`` (the
+    world for joint 1) at ``arm.origins[i - 1]``; one pose's tool position is the (3,) forward
+    kinematics."""
+    m = models
+    ctx = m.plant.CreateDefaultContext()
+    for i in range(1, 4):
+        joint = m.plant.GetJointByName(f"joint_{i}")
+        assert joint.frame_on_parent().name() == f"joint_{i}_parent"
+        parent = m.plant.world_frame() if i == 1 else m.plant.GetBodyByName(f"link_{i - 1}")\
+            .body_frame()
+        offset = joint.frame_on_parent().CalcPose(ctx, parent).translation()
+        np.testing.assert_allclose(offset, m.arm.origins[i - 1], rtol=0, atol=1e-15)
+    q = m.q[3]
+    p = drake_tool_position(m.plant, m.context, q)
+    assert p.shape == (3,)
+    np.testing.assert_allclose(p, forward_kinematics(m.arm, q), rtol=0, atol=1e-12)

@@ -120,3 +120,24 @@ def test_box_margins_match_pointwise():
     assert np.isclose(m[1, 1], centre) and m.max() < 0
     with pytest.raises(ValueError, match="low, high"):
         ts.box_margins(arm, L, [[97.6, 88.0], [-116.5, -97.3]])
+
+
+def test_axes_table_sets_each_runs_limits_beside_the_printed_ones():
+    """One row per printed axis: its limits as printed, then each run's auto limits (those of
+    :func:`run_axes`), in the order of the runs; no run is refused."""
+    t = np.linspace(0.0, 1.0, 11)
+    ramp = np.radians(np.column_stack([95.0 * t, 55.0 * t, -110.0 * t]))
+    rate = np.radians(np.column_stack([110.0 * t - 50, 180.0 * t - 90, 150.0 * t - 115]))
+    a = ts.ClosedLoopRun(t, ramp, rate, ramp, rate, np.zeros((11, 3)))
+    b = ts.ClosedLoopRun(t, 0.5 * ramp, 0.5 * rate, 0.5 * ramp, 0.5 * rate, np.zeros((11, 3)))
+    table, per_run = ts.axes_table({"a": a, "b": b})
+    assert [row["printed"] for row in table] == ["[0, 100]", "[0, 100]", "[-120, 0]",
+                                                 "[-60, 120]", "[-100, 200]", "[-120, 40]"]
+    assert [row["a"] for row in table] == ["[0, 100]", "[0, 60]", "[-120, 0]",
+                                           "[-60, 60]", "[-100, 100]", "[-120, 40]"]
+    assert [row["b"] for row in table] == ["[0, 50]", "[0, 30]", "[-60, 0]",
+                                           "[-40, 40]", "[-50, 50]", "[-60, 20]"]
+    assert list(table[0]) == ["figure", "state", "printed", "a", "b"]
+    assert per_run["a"] == ts.run_axes(a)
+    with pytest.raises(ValueError, match="runs must name at least one run"):
+        ts.axes_table({})

@@ -96,3 +96,27 @@ def test_front_matter_and_appendices_need_no_claims(tmp_path):
         (tmp_path / f"{stem}.py").write_text(f"# %% [markdown]\n# # {stem}\n#\n# > s\n")
     found = {c.stem: c.has_claims for c in book.chapters(tmp_path)}
     assert found == {"00_intro": False, "01_a": True, "90_perf": False}
+
+
+def test_mathjax_fonts_are_set_once_before_the_loader(tmp_path):
+    """The fonts configuration goes before the page's MathJax loader, once, even when the
+    page's own HTML mentions a script under mathjax/ again."""
+    import nbformat
+
+    raw = '<script src="mathjax/extensions/extra.js"></script>'
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("$x$\n\n" + raw)])
+    book.render(nb, tmp_path / "page.html")
+    html = (tmp_path / "page.html").read_text()
+    assert html.count(book.MATHJAX_FONTS) == 1
+    assert html.index(book.MATHJAX_FONTS) < html.index('<script src="mathjax/MathJax.js')
+    assert raw in html
+
+
+def test_build_creates_a_nested_output_folder(tmp_path, monkeypatch):
+    """``build`` into a folder whose parents do not exist yet writes the index there."""
+    monkeypatch.setattr(book, "chapters", lambda: [])
+    monkeypatch.setattr(book, "copy_mathjax", lambda out: None)
+    monkeypatch.setattr(book, "write_claims_page", lambda *a: None)
+    out = tmp_path / "a" / "b" / "html"
+    book.build(out)
+    assert '<a href="claims.html">' in (out / "index.html").read_text()

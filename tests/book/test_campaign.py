@@ -211,3 +211,71 @@ def test_store_option_defaults_to_the_environment(monkeypatch, tmp_path):
     add_store_argument(p, tmp_path / "default")
     assert p.parse_args([]).store == tmp_path / "env"
     assert p.parse_args(["--store", "x"]).store.name == "x"
+
+
+def test_local_mode_starts_one_single_threaded_process_per_worker(monkeypatch):
+    """``"local"`` asks for ``n_workers`` worker processes of one thread each (the BLAS is
+    pinned to one thread too), and closing the runner closes the cluster and its client."""
+    import distributed
+
+    made = {}
+
+    class FakeCluster:
+        def __init__(self, **kw):
+            made["cluster"] = kw
+
+        def close(self):
+            made["cluster closed"] = True
+
+    class FakeClient:
+        def __init__(self, cluster):
+            made["client of"] = cluster
+
+        def close(self):
+            made["client closed"] = True
+
+    monkeypatch.setattr(distributed, "LocalCluster", FakeCluster)
+    monkeypatch.setattr(distributed, "Client", FakeClient)
+    with CampaignRunner("local", n_workers=3, progress=False) as r:
+        assert r.mode == "local" and isinstance(r.client, FakeClient)
+    assert made["cluster"] == {"n_workers": 3, "threads_per_worker": 1, "processes": True,
+                               "dashboard_address": None}
+    assert isinstance(made["client of"], FakeCluster)
+    assert made["cluster closed"] and made["client closed"]
+    # by default, as many workers as the processors this process may use (1 if unknown)
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 5}, raising=False)
+    CampaignRunner("local").close()
+    assert made["cluster"]["n_workers"] == 3
+    monkeypatch.delattr(os, "sched_getaffinity", raising=False)
+    for cpus, workers in ((6, 6), (None, 1)):
+        monkeypatch.setattr(os, "cpu_count", lambda cpus=cpus: cpus)
+        CampaignRunner("local").close()
+        assert made["cluster"]["n_workers"] == workers
+
+
+def test_progress_bar_counts_each_chunk_once(monkeypatch, tmp_path):
+    """The bar starts at the chunks loaded from the store and ends at the number of chunks."""
+    import tqdm as tqdm_module
+
+    from ftcbook.book import campaign
+
+    bars = []
+
+    class Recorder(tqdm_module.tqdm):
+        def close(self):
+            if not self.disable:                    # the first close, not the one at exit
+                bars.append((self.total, self.n))
+            super().close()
+
+    monkeypatch.setattr(campaign, "tqdm", Recorder)
+    store = tmp_path / "store"
+    with CampaignRunner("sync", progress=True) as r:
+        r.run("t", draws, 10, seed=3, chunk_size=5)              # 2 chunks, no store
+    with CampaignRunner("sync", progress=True, store=store) as r:
+        r.run("t", draws, 23, seed=3, chunk_size=5)              # 5 chunks, none stored
+    [first] = store.glob("*chunk000000.pkl")
+    first.unlink()
+    with CampaignRunner("sync", progress=True, store=store) as r:
+        res = r.run("t", draws, 23, seed=3, chunk_size=5)        # 1 recomputed, 4 loaded
+    assert (res.computed, res.loaded) == ((0,), (1, 2, 3, 4))
+    assert bars == [(2, 2), (5, 5), (5, 5)]

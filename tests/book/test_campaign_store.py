@@ -312,3 +312,20 @@ def test_fuzz_coverage_is_reported():
     print(f"fuzz: {COVERED['damaged']} damaged of {COVERED['files']} stored chunk files in "
           f"{COVERED['examples']} stores, all rejected and recomputed")
     assert COVERED["damaged"] > COVERED["examples"]
+
+
+def test_params_hash_is_the_sha256_of_length_prefixed_parts(tmp_path):
+    """Recomputed by hand: each part (the pickled params, then every input's name and bytes)
+    preceded by its length as 8 big-endian bytes."""
+    import hashlib
+
+    from ftcbook.book.campaign import params_hash
+
+    f = tmp_path / "in.py"
+    f.write_bytes(b"x = 1\n")
+    params = {"n": 3, "ref": [1.0, 2.0]}
+    h = hashlib.sha256()
+    for part in (pickle.dumps(params, protocol=5), b"in.py", b"x = 1\n"):
+        h.update(struct.pack(">Q", len(part)) + part)
+    assert params_hash(params, [f]) == h.hexdigest()
+    assert params_hash(params) != params_hash(params, [f])

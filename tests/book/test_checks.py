@@ -140,3 +140,21 @@ def test_marked_turns_recorded_gaps_into_strict_xfails():
     assert mark.name == "xfail" and mark.kwargs == {"strict": True, "reason": "argued"}
     with pytest.raises(ValueError, match=r"gaps name no probe: \['c'\]"):
         probes.marked(calls, {"c": "stale"})
+
+
+def test_interval_includes_both_ends_by_default():
+    assert [probes.probe(lambda v=v: checks.in_interval(v, "s", 0, 1)) for v in (0.0, 1.0)] == \
+        ["accepted", "accepted"]
+    assert checks.in_interval(0.0, "s", 0, 1) == 0.0 and checks.in_interval(1.0, "s", 0, 1) == 1.0
+    with pytest.raises(ValueError, match=r"s must be a finite number in \[0, 1\]"):
+        checks.in_interval(-1e-12, "s", 0, 1)
+
+
+def test_bad_positive_values_tell_positive_from_nonnegative():
+    """The probes of a positive argument include the boundary zero, so a check that accepts 0
+    (``nonnegative`` in the place of ``positive``) is found; ``positive`` refuses them all."""
+    bad = probes.BAD_INPUTS["positive"](2.0)
+    assert all(probes.probe(lambda v=v: checks.positive(v, "x")) == "clear" for v in bad.values())
+    accepted = [k for k, v in bad.items()
+                if probes.probe(lambda v=v: checks.nonnegative(v, "x")) == "accepted"]
+    assert accepted == ["zero"]

@@ -90,3 +90,20 @@ def test_rigorous_column_appears_only_with_a_verdict():
         with pytest.raises(ValueError, match="proved"):
             t.add("b", "c", "d", "e", "holds", proved=bad)
     assert len(t) == 3 and len(t.rigorous["claim"]) == 3
+
+
+def test_exported_file_is_indented_json_that_keeps_unicode(tmp_path, monkeypatch):
+    """The claims file is readable as text: one-space indentation, ``≤`` written as itself."""
+    import json
+
+    t = ClaimsTable("paper")
+    t.add("x ≤ 1", "eq. 4", "yes", "yes", "holds")
+    monkeypatch.setenv("FTCBOOK_CLAIMS_DIR", str(tmp_path))
+    monkeypatch.setenv("FTCBOOK_CHAPTER", "02_y")
+    path = t.export()
+    rows = [{"claim": "x ≤ 1", "where": "eq. 4", "source": "yes", "ours": "yes",
+             "verdict": "holds", "rigorous": ""}]
+    text = path.read_text(encoding="utf-8")
+    assert text == json.dumps({"chapter": "02_y", "source_label": "paper", "rows": rows,
+                               "targets": []}, ensure_ascii=False, indent=1)
+    assert '\n "rows": [\n  {\n   "claim": "x ≤ 1",' in text

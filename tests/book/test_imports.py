@@ -90,3 +90,21 @@ def test_static_graph_covers_what_the_pipeline_loaded(path):
     loaded = {n for n in inputs if n.startswith("lib/") and (ROOT / n).exists()}
     assert loaded <= static, sorted(loaded - static)
     assert "lib/ftcbook/book/manifest.py" in static
+
+
+def test_relative_imports_of_a_package_resolve_inside_it(tmp_path):
+    """``from .q import x`` in ``p/__init__.py`` means ``p.q`` (a package is its own base), and
+    in a module ``p/m.py`` it means its sibling; nothing else reaches ``p/q.py`` or ``p/r.py``."""
+    lib = tmp_path / "lib"
+    files = {"__init__.py": "", "p/__init__.py": "from .q import x\nfrom . import m\n",
+             "p/q.py": "x = 1\n", "p/m.py": "from .r import y\n", "p/r.py": "y = 2\n",
+             "q.py": "", "r.py": ""}
+    for name, text in files.items():
+        (lib / "ftcbook" / name).parent.mkdir(parents=True, exist_ok=True)
+        (lib / "ftcbook" / name).write_text(text)
+    script = tmp_path / "s.py"
+    script.write_text("import ftcbook.p\n")
+    lib = lib.resolve()
+    assert names(imported_sources(script, lib=lib), lib) == [
+        "s.py", "ftcbook/__init__.py", "ftcbook/p/__init__.py", "ftcbook/p/m.py",
+        "ftcbook/p/q.py", "ftcbook/p/r.py"]

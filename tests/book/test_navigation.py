@@ -62,3 +62,14 @@ def test_neighbours_follow_the_book_order():
     assert nxt is None and prev.href == f"{found[-2].stem}.html"
     with pytest.raises(ValueError, match="not a chapter"):
         book.neighbours(found, "99_missing")
+
+
+def test_decorate_puts_the_style_in_the_head_and_the_bars_in_main():
+    """The whole decorated page of a minimal body, assembled by hand from its parts."""
+    from ftcbook.book.navigation import STYLE
+
+    body = "<head></head><body><main>\n<h1>T</h1></main></body>"
+    prev = Link("00_a.html", "0. A")
+    expected = ("<head>" + STYLE + "</head><body><main>\n" + nav_bar(prev, None) + "<h1>T</h1>\n"
+                + nav_bar(prev, None, bottom=True) + "</main></body>")
+    assert decorate(body, prev) == expected

@@ -82,6 +82,18 @@ def test_dynamics_and_invariant_set_rows():
         "floor (ms)": pytest.approx(0.1), "ours / floor": 3.0, "floor GFLOP/s": 0.5}]
 
 
+def test_governor_rows_show_every_largest_time_in_ms():
+    """Without a spot check, every row has its largest solve time, in milliseconds."""
+    timing = {k: {"solve_time": {"median": 0.1, "p95": 0.2, "max": 0.25 * (i + 1)}}
+              for i, k in enumerate(("pointwise", "dual", "dual_exact", "dual_exact_qp",
+                                     "mpcc_scholtes", "mpcc_snopt"))}
+    baselines = {"milp_summary": {"median": 0.3, "max": 0.5},
+                 "milp_dual_summary": {"median": 0.2, "max": 0.75}, "spot": []}
+    rows = perf.governor_rows(timing, baselines)
+    assert [r["max ms"] for r in rows] == [250.0, 500.0, 750.0, 1000.0, 1250.0, 1500.0,
+                                           500.0, 750.0]
+
+
 def test_governor_rows_are_ratios_to_the_dual_median():
     st = {"median": 0.1, "p95": 0.2, "max": 0.4}
     timing = {k: {"solve_time": dict(st)}
@@ -136,3 +148,21 @@ def test_replanning_like_for_like_rows_take_the_fastest_ipopt():
         pytest.approx(0.4)
     assert row["IPOPT / ours (worst window)"] == 8.0 and row["IPOPT build s (max)"] == 4.0
     assert set(perf.FORMATS["replanning like for like"]) <= set(row)
+
+
+def test_campaign_figure_draws_the_cluster_rates_and_the_in_process_line():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    bench = {"n_trials": 100, "chunk_size": 10, "rows": [
+        {"workers": 2, "trials_per_s": 80.0}, {"workers": 0, "trials_per_s": 50.0},
+        {"workers": 1, "trials_per_s": 40.0}]}
+    fig = perf.campaign_figure(bench)
+    ax = fig.axes[0]
+    assert ax.lines[0].get_xydata().tolist() == [[2.0, 80.0], [1.0, 40.0]]
+    assert list(ax.lines[1].get_ydata()) == [50.0, 50.0]          # the in-process rate
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["local cluster", "in process"]
+    assert ax.get_title() == "100 trials, chunks of 10"
+    plt.close(fig)

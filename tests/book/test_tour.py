@@ -140,6 +140,19 @@ def test_linked_items():
     assert tour.linked_items(text) == ["01_fdi", "07_feedback_error_learning"]
 
 
+def test_notation_rows_find_no_problem_where_every_key_is_present(tmp_path, monkeypatch):
+    a, b = tmp_path / "01_a.py", tmp_path / "02_b.py"
+    a.write_text(r"# $\Gamma_d$ and $Q$" + "\n")
+    b.write_text("# $Q$ again\n")
+    monkeypatch.setattr(notation, "NOTATION", [
+        (r"$\Gamma_d$", "a matrix", ["01_a"], r"\Gamma_d"),
+        ("$Q$", "a gain", ["01_a", "02_b"], "Q"),
+        ("$R$", "gone", ["02_b"], "R")])
+    rows, problems = notation.notation_rows([FakeChapter(a), FakeChapter(b)])
+    assert problems == ["02_b no longer contains 'R' (row $R$)"]
+    assert rows[1]["chapter"] == "[1](01_a.html), [2](02_b.html)"
+
+
 def test_notation_rows_report_missing_keys(tmp_path, monkeypatch):
     chapter = tmp_path / "03_x.py"
     chapter.write_text(r"# we write $\Gamma_d$ here" + "\n")
@@ -160,3 +173,43 @@ def test_summary_is_the_docstring_s_first_paragraph(tmp_path):
     assert tour.summary(mod) == "The first line and its `second`."
     (tmp_path / "n.py").write_text("x = 1\n")
     assert tour.summary(tmp_path / "n.py") == "—"
+
+
+def test_usage_figure_draws_the_matrix_with_its_labels(monkeypatch):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    m = np.array([[2.0, 0.0], [1.0, 2.0]])
+    monkeypatch.setattr(tour, "usage_matrix", lambda ch: (["03_fdi_x", "tests/"], ["a", "b"], m))
+    fig = tour.usage_figure([FakeChapter(Path("03_fdi_x.py"))])
+    ax = fig.axes[0]
+    assert np.array_equal(ax.images[0].get_array(), m)
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["a/", "b/"]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["03 fdi_x", "tests/"]
+    assert tuple(fig.get_size_inches()) == (9.0, 4.2)
+    plt.close(fig)
+
+
+def test_rule_rows_on_measures_with_known_values(monkeypatch, tmp_path):
+    """Every rule's measured value, where and verdict, from stand-in measures of the tree."""
+    monkeypatch.setattr(tour, "library_modules", lambda: {"fdi.lifted": 120, "book.tour": 90})
+    monkeypatch.setattr(layout, "long_functions",
+                        lambda limit: {"fdi/lifted.py:f": 12, "book/tour.py:C.g": 95})
+    monkeypatch.setattr(layout, "repeated_runs", lambda: [("a.py:3", "b.py:9")])
+    monkeypatch.setattr(layout, "machinery_imports", lambda: [])
+    chapter = tmp_path / "01_c.py"
+    chapter.write_text("# %% [markdown]\n# # T\n# > s\n\n# %%\nx = 1\n")
+    rows = tour.rule_rows([FakeChapter(chapter)])
+    got = [(r["measured"], r["where"], r["holds"]) for r in rows.values()]
+    assert got == [("largest: 120", "fdi.lifted", True),
+                   ("longest: 95", "book.tour:C.g", False),
+                   ("1 pairs", "a.py:3, b.py:9", False),
+                   ("longest: 1", "01_c", True),
+                   ("highest ratio: 0.50", "01_c", True),
+                   ("0 imports", "—", True)]
+    monkeypatch.setattr(layout, "repeated_runs", lambda: [])
+    rows = tour.rule_rows([FakeChapter(chapter)])
+    assert rows[f"no run of {layout.MIN_REPEAT} non-trivial lines twice in lib/"] == {
+        "measured": "0 pairs", "where": "—", "holds": True}

@@ -72,3 +72,12 @@ def test_reduced_order_observer_needs_identity_output():
     obs = reduced_order_observer(A, B, C, [-5.0])
     with pytest.raises(ValueError, match="no reduced-order observer state"):
         obs.initial_state([1.0, 0.0], [0.0])
+
+
+@pytest.mark.parametrize("design", [state_feedback_gain, observer_gain])
+def test_an_empty_A_is_refused_with_its_matrix_shape(design):
+    """An empty ``A`` is refused by name, with its shape as the matrix it was read as (a 1-D
+    ``[]`` is one row of no columns), for state feedback and observers alike."""
+    for A, shape in (([], r"\(1, 0\)"), ([[]], r"\(1, 0\)"), (np.zeros((0, 0)), r"\(0, 0\)")):
+        with pytest.raises(ValueError, match=rf"^A must not be empty; got shape {shape}$"):
+            design(A, [[1.0]], [-1.0])

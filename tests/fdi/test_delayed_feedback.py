@@ -57,3 +57,21 @@ def test_bad_input():
         minimise_delayed_loop_radius(ex.A, ex.B, 2, [np.zeros((3, 2))])
     with pytest.raises(ValueError, match="rows"):
         extended_system(ex.A, np.zeros((3, 2)), 2)
+
+
+def test_lmi_gain_stabilises_an_unstable_scalar_plant_by_hand():
+    """``z+ = 1.2 z - K z`` (tau = 1): the loop's pole is ``1.2 - K``; the certified gain must
+    put it inside ``rho = 0.5``, i.e. ``0.7 < K < 1.7`` (the LMI's sign of the feedback term
+    decides whether it finds ``K`` or ``-K``)."""
+    d = lmi_delayed_feedback([[1.2]], [[1.0]], 1, rho=0.5)
+    assert 0.7 < d.K[0, 0] < 1.7
+    assert np.isclose(d.spectral_radius, abs(1.2 - d.K[0, 0]))
+
+
+def test_design_record_is_frozen():
+    """A design is a result: its fields cannot be reassigned."""
+    import dataclasses
+
+    d = lmi_delayed_feedback(0.5 * np.eye(2), np.eye(2), 2, rho=0.9)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        d.K = np.zeros((2, 2))

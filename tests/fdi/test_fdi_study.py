@@ -83,6 +83,8 @@ def test_switch_run_counts_what_the_simulation_shows(design: FDIDesign) -> None:
     rows = study.switch_rows({"a": run})
     assert rows["a"]["z in $S^{\\tau,*}_z$ (% of samples)"] == 100.0
     assert rows["a"]["worst detection delay (samples)"] == max(run.delays)
+    with pytest.raises(dataclasses.FrozenInstanceError):   # a run's record cannot be edited
+        run.delays = []
 
 
 def test_bench_rows_and_agreement() -> None:

@@ -280,3 +280,23 @@ def test_obstacle_halfspaces(design: FDIDesign) -> None:
     assert np.all(P @ Hs.T <= hs + 1e-9)  # circumscribed: contains the exact obstacle
     with pytest.raises(ValueError, match=">= 3"):
         obstacle_halfspaces(design, 0, n_directions=2)
+
+
+def test_score_counts_per_sensor_on_edited_decisions(design: FDIDesign, circle) -> None:
+    """Decisions edited by hand (some faulty windows of sensor 1 unflagged in trial 2, some
+    healthy windows of sensor 3 flagged): the per-sensor counts are the counts over trials and
+    samples of each sensor, the totals their sums."""
+    import dataclasses
+
+    xbar, ubar = circle
+    sim = simulate_fdi(design, xbar, ubar, [(0, 12, 40)], rng=5, n_trials=2, dwell=400)
+    flagged = sim.flagged.copy()
+    missed = np.flatnonzero(sim.window[1, :, 0] == 2)[:4]
+    flagged[1, missed, 0] = False
+    alarms = np.flatnonzero(sim.window[0, :, 2] == 0)[:3]
+    flagged[0, alarms, 2] = True
+    score = score_simulation(design, dataclasses.replace(sim, flagged=flagged), xbar)
+    assert len(missed) == 4 and len(alarms) == 3
+    assert score["missed_detections_per_sensor"] == [4, 0, 0]
+    assert score["false_alarms_per_sensor"] == [0, 0, 3]
+    assert score["missed_detections"] == 4 and score["false_alarms"] == 3

@@ -13,6 +13,7 @@ from ftcbook.governor.config import GovernorConfig, Plan
 from ftcbook.governor.obstacles import (
     ObstacleOriginError,
     Polytope,
+    governor_obstacles,
     polytope_vertices,
     require_origin_inside,
 )
@@ -132,6 +133,13 @@ def test_pointwise_and_dual_runs(design):
         assert all(min(r.certificate.endpoint_margin) > 0 for r in run.records)
         assert run.xbar.shape == (61, 2) and run.ubar.shape == (60, 2)
         np.testing.assert_allclose(run.xbar[::2], run.X, atol=1e-9)
+        # each record holds its step's N fast states x, A x + B u, ... and the held input
+        for r in run.records[:3]:
+            fast = [r.x]
+            for _ in range(ex.N_SLOW - 1):
+                fast.append(ex.A @ fast[-1] + ex.B @ r.u)
+            np.testing.assert_allclose(r.x_fast, np.array(fast), atol=1e-12)
+            np.testing.assert_array_equal(r.u_fast, np.tile(r.u, (ex.N_SLOW, 1)))
     # pointwise cuts corners in this stretch (obstacle crossing near step 24-26), dual does not
     assert sum(r.certificate.corner_cut for r in pw.records) >= 1
     assert all(min(r.certificate.lp_lambda) > 1 for r in du.records[1:])
@@ -199,6 +207,8 @@ def test_bad_input(design, model):
         model.fast_samples(np.zeros(3), np.zeros(2))
     with pytest.raises(ValueError):
         Polytope(np.eye(2), np.ones(2)).inflated(-1.0)
+    with pytest.raises(ValueError, match="inflate must be one number >= 0 or 3 of them"):
+        governor_obstacles(design, inflate=[0.1, 0.2])
 
 
 @pytest.fixture(scope="module")
@@ -343,6 +353,7 @@ def test_study_rows_on_small_artifacts(design, model):
                                          "phases": {"ipopt solve": 0.15, "NLP build": 0.02}}]}}}
     row = study.realtime_rows(bench)[0]
     assert (row["≤ 0.2 s"], row["fallbacks"], row["worst ms"]) == ("199/200", 3, 190.0)
+    assert (row["median ms"], row["p99 ms"]) == (50.0, 150.0)
     slow = study.slowest_rows(bench, "budget")[0]
     assert slow == {"step": 7, "total ms": 190.0, "ipopt solve ms": 150.0, "NLP build ms": 20.0}
     meth = {"steps": 4, "solved": 3, "median_s": 0.01, "max_s": 0.03, "build_median_s": None,
@@ -364,3 +375,43 @@ def test_study_rows_on_small_artifacts(design, model):
                                  "max_delay_separated": 1}}}
     row = study.fdi_loop_rows(loop)[0]
     assert row["missed (where (17) holds / fails)"] == "0 / 3" and row["trials"] == 10
+
+
+def test_segments_clear_is_the_smallest_gauge_over_the_plans_segments(design):
+    """mpcc_route.segments_clear: the smallest lambda* (25) over every constrained segment and
+    polygon, against a dense sampling of the gauge on each segment (near the first obstacle
+    crossing of the circle, where the reference's own plan cuts into an obstacle)."""
+    gov = Governor(design)
+    R, Ur = circle_slow_reference(gov.model, T=30)
+    k = 23
+    xi_prev = mapped_points(design, gov.model, R[k - 1], Ur[k - 1])
+    step = step_problem(gov, R[k], R[k + 1:k + 4], Ur[k:k + 3], xi_prev, Ur[k - 1])
+    Us = Ur[k:k + 3]
+    xi = step.mapped(Us)
+    alpha = np.linspace(0.0, 1.0, 4001)[:, None]
+    dense = min(P.gauge(alpha * step.point(a, i, xi) + (1 - alpha) * xi[b, i]).min()
+                for a, b in step.segments() for i, P in enumerate(step.obstacles))
+    got = mpcc_route.segments_clear(step, Us, step.segments())
+    assert got <= dense + 1e-9 and got >= dense - 5e-3
+    assert got < 1 + gov.config.margin
+
+
+def test_solve_dispatches_on_the_methods_value(design, monkeypatch):
+    """Governor.solve routes by the method's value (a string built at run time too) and passes
+    the solver name to solve_mpcc; an unknown method is a ValueError."""
+    gov = Governor(design)
+    for name in ("solve_pointwise", "solve_dual"):
+        monkeypatch.setattr(gov, name, lambda *a, _n=name, **k: (_n, a, k))
+    monkeypatch.setattr(gov, "solve_mpcc", lambda *a, solver, **k: ("solve_mpcc", solver, a, k))
+
+    def route(method, *args, **kwargs):
+        try:
+            return gov.solve("".join(list(method)), *args, **kwargs)   # a new str object
+        except ValueError as err:
+            return ("refused", str(err).split(";")[0])
+
+    assert route("pointwise", 1, u=2) == ("solve_pointwise", (1,), {"u": 2})
+    assert route("dual", 3) == ("solve_dual", (3,), {})
+    assert route("mpcc_scholtes", 4) == ("solve_mpcc", "scholtes", (4,), {})
+    assert route("mpcc_snopt", 5) == ("solve_mpcc", "snopt", (5,), {})
+    assert route("mpcc", 6)[0] == "refused"

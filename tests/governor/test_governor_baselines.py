@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
+import time
+
 import numpy as np
 import pytest
 from scipy.optimize import linprog
@@ -10,7 +13,7 @@ from scipy.spatial import HalfspaceIntersection
 from ftcbook.fdi.design import paper_design
 from ftcbook.governor import milp_dual
 from ftcbook.governor.baseline_runs import run_baseline, solve_step
-from ftcbook.governor.baseline_solution import BaselineSolution
+from ftcbook.governor.baseline_solution import BaselineSolution, finish
 from ftcbook.governor.config import GovernorConfig
 from ftcbook.governor.milp import PWLCost, facet_choice_ok, solve_milp
 from ftcbook.governor.milp_dual import solve_milp_dual
@@ -188,6 +191,9 @@ def test_bad_input(design):
                     p.r_u, xi_prev=np.zeros((2, 2)))
     with pytest.raises(ValueError):
         solve_step("gurobi", p)
+    for name in ("simplex", "zzz", "scip "):          # sort after 'scip': still unknown
+        with pytest.raises(ValueError, match="method must be one of"):
+            solve_step(name, p)
     with pytest.raises(ValueError):
         PWLCost(ratio=1.0)
     with pytest.raises(ValueError):
@@ -222,3 +228,15 @@ def test_milp_seeded_dual_runs_alone_without_a_milp_plan(design, monkeypatch):
                         lambda self, *a, **k: type(alone)(**{**alone.__dict__,
                                                              "status": "infeasible"}))
     assert solve_milp_dual(p, gov).status == "infeasible"
+
+
+def test_baseline_solution_is_immutable(design):
+    """A solution without a plan (finish with U=None): NaN cost, the bounds as given, and no
+    field can be reassigned afterwards (a frozen record of the solve)."""
+    p = toy(design, Np=1)
+    sol = finish(p, "infeasible", None, np.nan, np.inf, np.inf, np.nan, time.perf_counter(),
+                 "test", "no plan", {"rows": 0})
+    assert sol.U is None and sol.X is None and np.isnan(sol.cost)
+    assert (sol.primal_bound, sol.dual_bound, sol.size) == (np.inf, np.inf, {"rows": 0})
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sol.status = "optimal"

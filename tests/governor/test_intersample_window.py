@@ -29,6 +29,18 @@ def test_paper_example_breaks_at_the_inter_sample(design):
     assert held_window_error(design, model, x0, U) < 1e-10 < err[0]
 
 
+def test_two_slow_inputs_are_enough(design):
+    """The smallest allowed input (T = 2): one window at lN + 3, the step u_1 - u_0 times the
+    last block column of Phi^tau."""
+    U = np.array([[1.0, -2.0], [3.0, 0.5]])
+    try:
+        err = intersample_window_error(design, slow_model(), [0.5, -1.0], U)[0]
+    except ValueError as refused:
+        err = str(refused)
+    expected = max(np.abs(P[:, -2:] @ (U[1] - U[0])).max() for P in design.phi_B)
+    assert err == pytest.approx(expected, rel=1e-12) and expected > 0.1
+
+
 def test_longer_hold_is_exact_until_the_window_straddles(design):
     rng = np.random.default_rng(1)
     x0, U = rng.uniform(-5, 5, 2), rng.uniform(-3, 3, (6, 2))

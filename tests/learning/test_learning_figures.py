@@ -34,6 +34,12 @@ def test_track_figures_carry_the_source_numbers(run):
                                   curves["y(0) = y_d(0)"].snapshots[8].y[:, 0])
     fig2 = figures.mismatch_points(mis, stp, ref, step, 70)
     assert [t[:9] for t in titles(fig2) if t] == ["Fig. 4.8 ", "Fig. 4.9 ", "Fig. 4.10"]
+    # fig. 4.8 names its two passes in a legend over the positions; the panels share time
+    legends = [ax.get_legend() for ax in fig2.axes]
+    assert [t.get_text() for t in legends[0].get_texts()] == ["30 passes", "70 passes"]
+    assert legends[1:] == [None] * 5
+    for f in (fig, fig2):
+        assert all(ax.get_shared_x_axes().joined(ax, f.axes[0]) for ax in f.axes)
     fig3 = figures.output_limiting(curves["step + mismatch, limiting β = 0.2"], step, 0.2, 50)
     assert titles(fig3)[0].startswith("Fig. 4.11")
     plt.close("all")

@@ -127,6 +127,10 @@ def test_assess_marks_what_each_reading_touches_and_reports_it():
     assert s.touched == 3 and set(s.held) | set(s.failed) == {
         "α = 0.35", "β = 0.02", "passes, fig. 4.11 = 4"}
     table = report.verdict_table(a)
+    # one column per quantity read, ours (the first reading) not among them
+    assert all(list(row) == ["α", "β", "passes"] for row in table.values())
+    assert table["fig. 4.6"]["α"] == ("✓ 1" if a.outcome["α = 0.35"]["fig. 4.6"]
+                                      else "✗ 0.35 (of 1)")
     assert table["fig. 4.6"]["β"] == "·" and table["fig. 4.6"]["passes"] == "·"
     cell = table["fig. 4.11"]["β"]
     assert cell == ("✓ 1" if a.outcome["β = 0.02"]["fig. 4.11"] else "✗ 0.02 (of 1)")
@@ -173,3 +177,41 @@ def test_feedback_ratio_recovers_a_known_slope():
         SMALL.case("nobody")
     with pytest.raises(ValueError, match="no stretch away"):
         dataclasses.replace(SMALL, duration=4.0, t_step=2.0).away()
+
+
+def _arm_case():
+    """A joint like the chapter's: a pendulum (a cos p term, so no affine inverse is exact)."""
+    m22 = 1.5
+    return sn.ArmCase(fel.pendulum(m22, 10.0), kp=16 * m22, kv=5.6 * m22, amplitude=np.pi / 3,
+                      period=5.0)
+
+
+def test_build_gives_the_arm_loops_their_joint_and_gains():
+    """The arm roles build a PD loop on the arm joint with the arm's gains, reference and input
+    form; they are refused without the arm, while the thesis's roles need none."""
+    arm, setup = _arm_case(), study.Setup(duration=2.0, period=2.0, levels=40)
+    for role, inputs in (("arm_time", "time"), ("arm_state", "state")):
+        ctl, y0 = sn.build(setup, role, arm)
+        assert y0 is None and ctl.plant is arm.plant and ctl.inputs == inputs
+        assert (ctl.kp, ctl.kv) == (arm.kp, arm.kv)
+        np.testing.assert_array_equal(ctl.reference.y, arm.reference(setup).y)
+        with pytest.raises(ValueError, match="needs the arm joint"):
+            sn.build(setup, role)
+    ctl, _ = sn.build(setup, "matched")
+    assert ctl.plant.name == "unit mass" and ctl.kp == setup.k
+
+
+def test_affine_errors_use_the_first_readings_setup_at_every_step():
+    """One affine-yardstick error per step size among the readings, each on the first reading's
+    setup with only ``h`` changed (the other readings' durations play no part)."""
+    arm = _arm_case()
+    first = study.Setup(h=0.02, duration=2.0, period=2.0, levels=40)
+    other = study.Setup(h=0.04, duration=1.0, period=1.0, levels=40)
+    reads = [sn.Reading("", "", first, SHORT), sn.Reading("h", "0.04", other, SHORT)]
+    errs = sn.affine_errors(reads, arm)
+    assert list(errs) == [0.02, 0.04]
+    assert errs[0.02] == sn.affine_error(first, arm)
+    assert errs[0.04] == sn.affine_error(dataclasses.replace(first, h=0.04), arm)
+    assert errs[0.04] != sn.affine_error(other, arm)
+    with pytest.raises(ValueError, match="at least one Reading"):
+        sn.affine_errors([], arm)

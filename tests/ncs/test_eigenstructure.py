@@ -142,3 +142,27 @@ def test_errors():
         es.assign_right_eigenvectors(PHI, [[1.0, -1.0]], GD, [0.2])
     with pytest.raises(ValueError, match="mode"):
         es.decoupled_observer(PHI, np.eye(2), GD, 1, [0.3], mode="both")
+
+
+def test_decoupling_tolerance_is_relative_with_floor_one():
+    """Step 1 accepts ``Q C Gamma_d`` only within ``1e-9 max(1, ||Q C|| ||Gamma_d||)``: with unit
+    norms a residue of 1.5e-9 is refused, and so is 1.5e-6 when the norms' product is 1e3."""
+    gd = np.array([[1.0], [0.0]])
+    for scale in (1.0, 1e3):
+        with pytest.raises(es.DecouplingInfeasible, match="is not zero"):
+            es.decoupled_observer(PHI, np.eye(2), scale * gd, 1, [0.2], Q=[[1.5e-9, 1.0]])
+
+
+def test_left_assignment_refuses_unstable_poles_unless_told():
+    """Poles on or outside the unit circle are refused by default; with ``require_stable=False``
+    they are placed: the gain still makes ``H`` a left eigenvector for 0 and the rest of the
+    spectrum is the requested one, unstable pole included."""
+    rng = np.random.default_rng(8)
+    Phi = expm(0.5 * rng.normal(size=(3, 3)))
+    G = rng.normal(size=(2, 3))
+    H = rng.normal(size=(1, 2)) @ G @ np.linalg.inv(Phi)
+    with pytest.raises(ValueError, match="unit circle"):
+        es.assign_left_eigenvectors(Phi, G, H, [1.3, -0.4])
+    a = es.assign_left_eigenvectors(Phi, G, H, [1.3, -0.4], require_stable=False)
+    assert np.allclose(np.sort(np.linalg.eigvals(a.L).real), [-0.4, 0.0, 1.3], atol=1e-7)
+    assert np.linalg.norm(H @ a.L) < 1e-9 * max(1, np.linalg.norm(a.F))

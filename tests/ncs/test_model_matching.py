@@ -100,3 +100,11 @@ def test_errors():
         mm.exact_inverse(ct.ss([[0.5]], [[1.0, 0.0]], [[1.0], [1.0]], np.zeros((2, 2)), dt=1.0))
     with pytest.raises(ValueError, match="taps"):
         mm.fir_filter(np.zeros((2, 2)), 1.0)
+
+
+def test_minimal_realisation_of_a_system_without_input_is_its_feedthrough():
+    """``B = 0``: no state is reachable, the minimal realisation has none and keeps ``D``."""
+    G = ct.ss(0.5 * np.eye(2), np.zeros((2, 1)), np.ones((1, 2)), [[0.3]], dt=1.0)
+    small = mm.minimal(G)
+    assert small.nstates == 0
+    assert np.allclose(markov_parameters(small, 4).ravel(), [0.3, 0.0, 0.0, 0.0])

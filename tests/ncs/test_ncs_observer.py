@@ -134,3 +134,19 @@ def test_errors():
         no.observer_matrix(p.Phi, p.C, np.ones((2, 3)), 1)
     with pytest.raises(ValueError, match="residual must be"):
         no.error_system(p, F, [[1, -1]], 1, residual="other")
+
+
+def test_whole_float_delays_are_delays():
+    """Delays given as whole floats (``1.0``) run exactly as the integers they equal."""
+    rng = np.random.default_rng(4)
+    p = random_plant(4)
+    F = 0.1 * rng.normal(size=(3, 2))
+    K = 8
+    d, f = rng.normal(size=(K, 1)), rng.normal(size=(K, 2))
+    taus = [0, 1, 2, 1, 1, 0, 2, 2]
+    ints = no.propagate_error(p, F, taus, d, f, np.ones(3))
+    floats = no.propagate_error(p, F, np.array(taus, dtype=float), d, f, np.ones(3))
+    assert np.array_equal(ints, floats)
+    sim = no.simulate(p, F, [[1.0, -1.0]], np.array(taus, dtype=float), np.zeros((K, 1)), d, f)
+    assert np.array_equal(sim.e, no.simulate(p, F, [[1.0, -1.0]], taus, np.zeros((K, 1)),
+                                             d, f).e)

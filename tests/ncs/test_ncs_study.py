@@ -161,3 +161,44 @@ def test_figures_keep_the_paper_numbers(setup):
             "mean_delay": [1.0, 2.0]}
     assert len(figures.detection_figure({"thresholds": [0.1, 0.2], "cases": [case]}).axes) == 3
     plt.close("all")
+
+
+def test_isolation_rows_default_to_orders_0_1_2_4(setup):
+    """Without ``orders`` the table has the FIR orders the chapter discusses, 0, 1, 2 and 4,
+    each at the bound gamma = 1 of the exact case."""
+    plant, F, _ = setup
+    rows = isolation.fir_matching_rows(no.g_rf(plant, F, ex.Q_PAPER, 1), n_freq=100)
+    assert [r["FIR order N"] for r in rows] == [0, 1, 2, 4]
+    assert all(abs(r["γ from the SDP"] - 1) < 1e-5 for r in rows)
+
+
+def test_figure_panels_draw_the_runs_and_the_detection_curves(setup):
+    """The estimation-error figure: two panels (error norm, residual), markers of size 3, on
+    the runs' values; the detection figure: 13 x 3.6 in, three panels, each curve the case's
+    column against the thresholds."""
+    import matplotlib.pyplot as plt
+
+    from ftcbook.ncs import figures
+
+    plant, F, Kc = setup
+    K = 6
+    rng = np.random.default_rng(1)
+    sim = no.simulate(plant, F, ex.Q_PAPER, 1, np.zeros((K, 1)), rng.normal(size=(K, 1)),
+                      np.zeros((K, 2)), xhat0=[1.0, -1.0], feedback=Kc)
+    fig = figures.estimation_error_figure({"run": sim})
+    assert len(fig.axes) == 2
+    err, res = fig.axes[0].lines[0], fig.axes[1].lines[0]
+    assert err.get_markersize() == res.get_markersize() == 3
+    np.testing.assert_allclose(err.get_ydata(), np.linalg.norm(sim.e, axis=1) + 1e-16)
+    np.testing.assert_allclose(res.get_xydata(), np.column_stack([np.arange(K), sim.r[:, 0]]))
+    J = [0.1, 0.2, 0.4]
+    case = {"sigma": 0.1, "fault": "actuator", "observer": "decoupled",
+            "false_alarm_rate": [0.1, 1e-9, 0.0], "detection_probability": [1.0, 0.9, 0.5],
+            "mean_delay": [1.0, 2.0, None]}
+    det = figures.detection_figure({"thresholds": J, "cases": [case]})
+    assert np.allclose(det.get_size_inches(), [13, 3.6])
+    fa, dp, delay = (ax.lines[0] for ax in det.axes)
+    np.testing.assert_allclose(fa.get_xydata(), np.column_stack([J, [0.1, 1e-6, 1e-6]]))
+    np.testing.assert_allclose(dp.get_ydata(), [1.0, 0.9, 0.5])
+    np.testing.assert_allclose(delay.get_ydata(), [1.0, 2.0, np.nan])
+    plt.close("all")

@@ -177,3 +177,23 @@ def test_calibration_of_the_case_study():
     assert by_name["J per inner sample (5.47), m²"][2] == f"{c.default['J_inner'].sum():.1f}"
     assert by_name["rim speed at rated load (m/s)"][2] == f"{RIM_SPEED_LIMIT:.3f}"
     assert all(len(row) == 4 for row in rows)
+
+
+def test_table_5_1_as_printed():
+    """Thesis Table 5.1 (GR 42x25), transcribed by hand from the scan."""
+    t = cal.TABLE_5_1
+    assert (t.voltage, t.rated_rpm, t.rated_torque, t.rated_current) == (24.0, 3600.0, 0.038, 0.9)
+    assert (t.stall_torque, t.stall_current, t.no_load_rpm) == (0.20, 4.0, 4200.0)
+
+
+def test_figure_readings_are_ordered_axis_limits_on_their_ticks():
+    """Each reading is a whole number of ticks, and each axis's bottom lies below its top
+    (the pairs read from one figure: 5.10's axis, 5.11's inset)."""
+    r = cal.FIGURE_READINGS
+    for name, reading in r.items():
+        ticks = reading.value / reading.tick
+        assert abs(ticks - round(ticks)) < 1e-9, name
+    for low, high in (("ex_replanned_bottom", "ex_replanned_top"),
+                      ("ey_inset_low", "ey_inset_high")):
+        assert r[low].value < r[high].value
+    assert r["ex_replanned_bottom"].value == -0.5 and r["ex_replanned_top"].value == 0.0

@@ -2,6 +2,8 @@
 windows (window_ipopt.WindowIPOPT), cross-checked on values against each other and against the
 numpy costates (ReplanningProblem.cost_and_gradient)."""
 
+import time
+
 import numpy as np
 import pytest
 
@@ -99,8 +101,11 @@ def test_ipopt_on_the_loops_windows_gives_our_optimum():
 def test_ipopt_window_with_an_exact_hessian_and_status_checked():
     pb = window_problem(20, 10)
     ip = WindowIPOPT(TSM, 20, 10, 2, pinned=False, hessian="exact", tol=1e-9)
+    t0 = time.perf_counter()
     sol = ip.solve(np.zeros((2, 2)), E0, D_HAT)
+    wall = time.perf_counter() - t0
     assert np.abs(pb.gradient(sol.dr)).max() < 1e-7
+    assert 0 < sol.seconds <= wall                   # the solve's own wall time, in seconds
     with pytest.raises(nlp.NLPFailed, match="IPOPT did not solve the window"):
         WindowIPOPT(TSM, 30, 10, 2, pinned=False, max_iter=1).solve(np.zeros((3, 2)), E0,
                                                                     D_HAT)

@@ -128,3 +128,41 @@ def test_compiled_oracle_equals_the_costate_gradient_and_gives_the_same_online_r
     a = receding_horizon(small, window=3)
     b = receding_horizon(small, window=3, compiled=True)
     assert np.allclose(a.dr, b.dr, atol=1e-6) and np.isclose(a.cost, b.cost, rtol=1e-9)
+
+
+def test_receding_horizon_defaults_replay_the_numpy_sweep():
+    """By default the loop poses windows of 5 outer periods (cut at the horizon's end) and
+    solves each by the numpy quasi-Newton sweep: replaying recorded windows through
+    :func:`sweep_quasi_newton` gives exactly the offsets it applied (IPOPT would not)."""
+    pb = small_problem(n=36, period=6)
+    run = receding_horizon(pb)
+    assert [w.n for w in run.windows] == [30, 30, 24, 18, 12, 6]
+    assert [len(w.warm) for w in run.windows] == [5, 5, 4, 3, 2, 1]
+    for z in (0, 1, 5):                          # unpinned, pinned, nothing left to choose
+        w = run.windows[z]
+        local = ReplanningProblem(TSM, w.e0, np.tile(w.d_hat[0], (w.n, 1)),
+                                  np.tile(w.d_hat[1], (w.n, 1)), 6)
+        plan = sweep_quasi_newton(local, dr0=w.warm, gtol=1e-6, max_iter=200,
+                                  fix_first=w.pinned).dr
+        assert np.array_equal(run.dr[z], plan[0])
+
+
+def test_sweeps_with_nothing_to_choose_or_one_iteration():
+    """One outer period with its offset pinned: the sweep returns that offset, its exact J and
+    a one-entry history; ``max_iter=1`` is a valid limit (one iteration, then the report)."""
+    pb = small_problem(n=10, period=10)
+    res = sweep_quasi_newton(pb, fix_first=[0.2, -0.1])
+    assert np.array_equal(res.dr, [[0.2, -0.1]]) and res.iterations == 0
+    assert res.cost == pytest.approx(pb.cost(np.array([[0.2, -0.1]])), rel=1e-14)
+    assert res.history == [res.cost]
+    with pytest.raises(SweepDidNotConverge) as info:
+        sweep(small_problem(), update="gradient", relaxation=0.5, tau=0.05, max_iter=1)
+    assert info.value.iterations == 1 and len(info.value.history) == 1
+
+
+def test_set_point_shape_is_named_in_the_error():
+    """The set-point must have two samples more than the tracked one; the message says so."""
+    robot = HolonomicRobot(n_samples=10)
+    r = np.zeros((11, 2))
+    with pytest.raises(ValueError, match=r"r_star must have shape \(12, 2\); got \(11, 2\)"):
+        simulate(robot, TSM, np.zeros((11, 2)), r, np.zeros((2, 2)), 0.0, 0.0)

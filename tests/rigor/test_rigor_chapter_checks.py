@@ -67,6 +67,7 @@ def test_impose_output_equality_is_exact_and_close():
 @pytest.mark.parametrize("kwargs, match", [
     ({"P": np.full((2, 2), np.nan)}, "P"),
     ({"L": np.ones((3, 1))}, "L"),
+    ({"L": np.ones((2, 2))}, r"L must have 1 columns to match C; got \(2, 2\)"),
     ({"C": np.ones((2, 2))}, "C"),
     ({"sign": 0}, "sign"),
     ({"c": np.inf}, "c"),

@@ -7,7 +7,7 @@ from flint import fmpq, fmpq_mat
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ftcbook.rigor import prove_mrpi_eps, prove_rpi
+from ftcbook.rigor.invariance import prove_mrpi_eps, prove_rpi
 from ftcbook.rigor.rationals import fmpq_matrix
 from ftcbook.sets.invariance import mrpi_outer, spectral_radius, verify_rpi
 from ftcbook.sets.zonotope import Zonotope
@@ -175,3 +175,16 @@ def test_invariance_bad_input():
         prove_mrpi_eps(A, W, 2, 0.1, alpha=1.0)
     with pytest.raises(ValueError, match="full-dimensional"):
         prove_mrpi_eps(A, Zonotope.from_box([1.0]), 2, 0.1, B=[[1.0], [0.0]])
+
+
+def test_mrpi_eps_without_contraction_is_refuted():
+    """``A = diag(3/2, 1/2)``, ``W`` the unit box, ``s = 1``: ``A W`` is the box of half-widths
+    ``3/2, 1/2``, so ``alpha* = 3/2 >= 1``: no contraction, (i) fails and no ``eps`` is
+    certified (nor is one with ``alpha* = 1``, ``A = I``)."""
+    W = Zonotope.from_box([1.0, 1.0])
+    v = prove_mrpi_eps(np.diag([1.5, 0.5]), W, 1, 10.0)
+    assert v.refuted and v.witness["alpha_exact"] == fmpq(3, 2)
+    assert not v.witness["alpha_holds"] and v.witness["eps_exact"] is None
+    assert v.margin is None and "alpha >= 1" in v.note
+    one = prove_mrpi_eps(np.eye(2), W, 1, 10.0)
+    assert one.refuted and one.witness["alpha_exact"] == 1 and "alpha >= 1" in one.note

@@ -8,8 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
-from ftcbook.rigor import ExactPolytope, prove_disjoint, prove_point_outside, prove_segment_outside
+from ftcbook.rigor.polytope import ExactPolytope, prove_point_outside, prove_segment_outside
 from ftcbook.rigor.rationals import fmpq_matrix
+from ftcbook.rigor.separation import prove_disjoint
 from ftcbook.sets.zonotope import Zonotope
 
 SEEDS = st.integers(0, 2**32 - 1)
@@ -174,3 +175,50 @@ def test_separation_bad_input():
         prove_point_outside(H_BOX, h_BOX, [1.0, 2.0, 3.0])
     with pytest.raises(ValueError, match="q must be finite"):
         prove_segment_outside(H_BOX, h_BOX, [1.0, 2.0], [np.inf, 0.0])
+
+
+def _exact_segment_misses(H, h, p, q):
+    """Whether ``{t in [0, 1] : H (p + t (q - p)) <= h}`` is empty, in Fractions of the floats."""
+    from fractions import Fraction as Fr
+
+    lo, hi = Fr(0), Fr(1)
+    for row, hi_i in zip(H, h, strict=True):
+        a = sum(Fr(x) * Fr(y) for x, y in zip(row, p, strict=True)) - Fr(hi_i)   # value at 0
+        b = sum(Fr(x) * (Fr(y1) - Fr(y0)) for x, y0, y1 in zip(row, p, q, strict=True))
+        if b == 0:
+            if a > 0:
+                return True
+        elif b > 0:
+            hi = min(hi, -a / b)
+        else:
+            lo = max(lo, -a / b)
+    return lo > hi
+
+
+def test_exact_interval_decides_random_segments_without_a_certificate():
+    """No multipliers supplied: the exact ``t``-interval alone decides, as the interval computed
+    here in Fractions does; a proof's certificate is positive at both ends."""
+    rng = np.random.default_rng(11)
+    verdicts = []
+    for _ in range(60):
+        H = rng.normal(size=(6, 2))
+        h = rng.uniform(0.5, 1.5, 6)
+        p, q = rng.normal(size=2) * 2, rng.normal(size=2) * 2
+        v = ExactPolytope(H, h).segment_outside(p, q)
+        assert v.proved == _exact_segment_misses(H, h, p, q)
+        if v.proved:
+            assert v.witness["f0"] > 0 and v.witness["f1"] > 0
+        verdicts.append(v.proved)
+    assert 10 < sum(verdicts) < 50                    # both outcomes are exercised
+
+
+def test_row_violated_along_the_segment_gives_a_unit_certificate():
+    """``p = (2, -1/2)``, ``q = (2, 1/2)`` violate ``x_1 <= 1`` by 1 all along: ``y = e_1``,
+    ``f = 1`` at both ends, margin 1; the point ``(3, 2)`` violates ``x_1 <= 1`` by 2 and
+    ``x_2 <= 1`` by 1: the larger (normalised) violation is the certificate, ``f = 2``."""
+    P = ExactPolytope(H_BOX, h_BOX)
+    v = P.segment_outside([2.0, -0.5], [2.0, 0.5])
+    assert v.proved and v.witness["y"] == [1, 0, 0, 0]
+    assert v.witness["f0"] == v.witness["f1"] == 1 and v.margin == 1
+    pt = P.segment_outside([3.0, 2.0], [3.0, 2.0])
+    assert pt.witness["y"] == [1, 0, 0, 0] and pt.witness["f0"] == 2 and pt.margin == 2

@@ -222,3 +222,20 @@ def test_group_rows_is_numpys_unique(seed, rows, cols):
     _, first_np, label_np = np.unique(X, axis=0, return_index=True, return_inverse=True)
     np.testing.assert_array_equal(first, first_np)
     np.testing.assert_array_equal(label, label_np.ravel())
+
+
+def test_generators_must_be_a_matrix_and_are_read_only():
+    """Generators of more than two dimensions are refused even when the first matches the
+    centre; the stored centre and generators cannot be written, also when given as arrays the
+    caller keeps (they are copies)."""
+    with pytest.raises(ValueError, match="generators must be a 2-D array"):
+        Zonotope(np.zeros(2), np.ones((2, 2, 1)))
+    with pytest.raises(ValueError, match="generators must be a 2-D array"):
+        Zonotope(np.zeros(2), np.ones(2))
+    G = np.eye(2)
+    Z = Zonotope([1.0, 2.0], G)
+    assert not Z.generators.flags.writeable and not Z.center.flags.writeable
+    G[0, 0] = 5.0
+    np.testing.assert_array_equal(Z.generators, np.eye(2))
+    with pytest.raises(ValueError, match="read-only"):
+        Z.generators[0, 0] = 3.0

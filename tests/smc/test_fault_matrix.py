@@ -106,3 +106,17 @@ def test_sampled_data_loop_converges_to_the_continuous_one():
         run = simulate_example(ex, sample_time=h)[key]
         errs.append(np.abs(run.x[-1] - cont[key].x[-1]).max())
     assert errs[1] < errs[0] and errs[1] < 2e-2
+
+
+def test_sample_time_must_put_the_fault_on_a_sample():
+    """The sampled loop needs ``t_switch`` on a sample as well as ``t_final``: a step that divides
+    ``t_final`` but puts the switch half-way between two samples is refused; one that puts both
+    on samples runs on exactly the grid ``0, h, .., t_final``."""
+    with pytest.raises(ValueError, match="divide t_final and t_switch"):
+        simulate_example(dataclasses.replace(EX, t_final=0.3, t_switch=0.15), sample_time=0.1)
+    with pytest.raises(ValueError, match="divide t_final and t_switch"):
+        simulate_example(dataclasses.replace(EX, t_final=0.3, t_switch=0.1 + 1e-4),
+                         sample_time=0.1)
+    run = next(iter(simulate_example(dataclasses.replace(EX, t_final=0.3, t_switch=0.2),
+                                     sample_time=0.1).values()))
+    np.testing.assert_allclose(run.t, [0.0, 0.1, 0.2, 0.3], rtol=0, atol=1e-15)

@@ -94,3 +94,13 @@ def test_windows_and_arguments_are_checked():
     with pytest.raises(TypeError):
         nar.fig_4_3(run, EX.tsm)
     assert set(nar.all_figures(run, EX)) == {"4.2", "4.3", "4.4", "4.5"}
+
+
+def test_extrema_needs_two_1d_histories_of_one_length():
+    """``t`` and ``y`` must both be 1-D and of the same length: 2-D arrays of one shape are
+    refused as well as 1-D arrays of two lengths."""
+    grid = np.linspace(0.0, 1.0, 12)
+    for t, y in ((grid.reshape(3, 4), np.sin(grid).reshape(3, 4)), (grid, np.sin(grid[:-1])),
+                 (grid, np.sin(grid).reshape(1, -1))):
+        with pytest.raises(ValueError, match="t and y must be 1-D of the same length"):
+            nar.extrema(t, y, 1e-3)

@@ -88,6 +88,20 @@ def test_run_summary_reads_the_windows():
     assert sm["TV(u) 60–80 s"] == pytest.approx(4 * 20, rel=1e-2)
 
 
+def test_run_summary_windows_leave_out_what_lies_outside():
+    """Chattering just before 20 s or 60 s adds nothing to the total variations of the windows
+    20-40 s and 60-80 s, nor does tracking error just before 30 s or 70 s to theirs."""
+    run = synthetic_run()
+    t = run.t
+    before = ((t >= 19) & (t < 20)) | ((t >= 59) & (t < 60))
+    u = np.where(before, 0.9 * np.sin(2 * np.pi * t), run.u)   # max |u| stays 1
+    off = np.where(((t >= 29) & (t < 30)) | ((t >= 69) & (t < 70)), 3.0, 0.0)
+    x = run.x.copy()
+    x[:, 0] += off
+    sm = study.run_summary(dataclasses.replace(run, u=u, x=x, x_hat=x.copy()))
+    assert sm == pytest.approx(study.run_summary(run), rel=1e-12)
+
+
 def test_settling_times_after_each_step():
     out = study.settling_times(synthetic_run())
     # |s| = exp(-5 t) < 1e-6 first at t > ln(1e6)/5; |e1| = exp(-t/5) < 1e-3 at t > 5 ln(1e3)
