@@ -210,6 +210,11 @@ eps_max = max(S.eps for S in (*design.estimation, design.tracking))
 # 2005), hence the exact set invariant and a superset of the minimal one; its accuracy is
 # recomputed exactly, and every exact generator is matched with the float generator it was merged
 # into, which bounds, per coordinate, how far the exact set reaches beyond the float one.
+#
+# What this proves about the float set is weaker than invariance, and it is what the residual
+# bounds need: enlarged by that distance in each coordinate, the computed $S^\tau_z$ contains
+# every tracking error the lifted system (12) can produce. Whether the float set is itself
+# invariant is not decided here.
 
 # %%
 tail_v = prove_tail_construction(design.Gamma, design.estimation_box.cartesian_product(design.W),

@@ -257,31 +257,26 @@ print("listed but not in this sample:", scores["equivalent not in this sample"] 
 # ## Before and after
 #
 # When a run measures another library state than the run before it, the pipeline keeps the
-# earlier run's scores beside its own (`previous_scores.json`). Per module found in both: the
-# score over the non-equivalent mutants and the kills by assertion, then and now. A module
-# whose code changed between the runs was given a new sample of edits, so its two scores answer
-# different questions; a module whose tests alone changed was asked the same questions again.
+# earlier run's scores beside its own (`previous_scores.json`). Per module found in both runs,
+# and for the whole library: the score over the non-equivalent mutants, the kills by assertion
+# and the survivors, then and now. A module whose code changed between the runs was given a new
+# sample of edits, so its two scores answer different questions; a module whose tests alone
+# changed was asked the same questions again, and there the change is the tests' doing. The
+# totals are recounted from the earlier run's rows, as the present ones are above. Between the
+# first run and the second, the tests were written against the first run's survivors: each
+# group of modules got tests of the behaviour a survivor showed unpinned, not of the edit
+# itself, and edits found equivalent on reading were listed with the reason instead.
 
 # %%
 PREV = DATA / "previous_scores.json"
 if PREV.exists():
-    prev = read_json(PREV, "mutate")
-    then = {m.removeprefix("lib/ftcbook/"): r for m, r in prev["rows"].items() if m != "total"}
-    both = sorted(set(then) & set(rows))
-    pairs = {m: {"score then": then[m]["score non-equivalent"],
-                 "score now": rows[m]["score non-equivalent"],
-                 "assertion then": then[m]["assertion"], "assertion now": rows[m]["assertion"],
-                 "survived then": then[m]["survived"], "survived now": rows[m]["survived"]}
-             for m in both}
-    t0 = prev["rows"]["total"]
-    pairs["**total**"] = {"score then": t0["score non-equivalent"],
-                          "score now": total["score non-equivalent"],
-                          "assertion then": t0["assertion"], "assertion now": total["assertion"],
-                          "survived then": t0["survived"], "survived now": total["survived"]}
-    show_table(pairs, index="module", fmt={"score then": ".2f", "score now": ".2f"})
-    assert t0["killed"] == sum(r["killed"] for r in then.values()), "the earlier total adds up"
-    print(f"then {t0['killed']} of {t0['mutants']} killed, now {total['killed']} of "
-          f"{total['mutants']}; modules in both runs: {len(both)}")
+    then = read_json(PREV, "mutate")["rows"]
+    pairs = mu.compare_runs(then, scores["rows"])
+    show_table(pairs, index="module", fmt={"score non-equivalent then": ".2f",
+                                           "score non-equivalent now": ".2f"})
+    assert then["total"]["killed"] == sum(r["killed"] for m, r in then.items() if m != "total")
+    print(f"then {then['total']['killed']} of {then['total']['mutants']} killed, now "
+          f"{total['killed']} of {total['mutants']}; modules in both runs: {len(pairs) - 1}")
 else:
     print("no earlier run is recorded")
 

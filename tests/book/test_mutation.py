@@ -232,3 +232,18 @@ def test_make_mutate_stands_apart_and_its_committed_data_match():
     total = data["scores.json"]["rows"]["total"]
     assert total["mutants"] + len(data["scores.json"]["errors"]) == len(data["mutants.json"])
     assert set(data["library_state.json"]) == {"library", "tests"}
+
+
+def test_compare_runs_pairs_the_modules_of_both_runs_and_the_total():
+    then = {"lib/ftcbook/a.py": {"score non-equivalent": 0.5, "assertion": 1, "survived": 1},
+            "lib/ftcbook/gone.py": {"score non-equivalent": 1.0, "assertion": 2, "survived": 0},
+            "total": {"score non-equivalent": 0.75, "assertion": 3, "survived": 1}}
+    now = {"lib/ftcbook/a.py": {"score non-equivalent": 1.0, "assertion": 2, "survived": 0},
+           "lib/ftcbook/new.py": {"score non-equivalent": 0.0, "assertion": 0, "survived": 3},
+           "total": {"score non-equivalent": 0.4, "assertion": 2, "survived": 3}}
+    rows = mu.compare_runs(then, now)
+    assert list(rows) == ["a.py", "**total**"]
+    assert rows["a.py"] == {"score non-equivalent then": 0.5, "score non-equivalent now": 1.0,
+                            "assertion then": 1, "assertion now": 2,
+                            "survived then": 1, "survived now": 0}
+    assert rows["**total**"]["survived now"] == 3 and rows["**total**"]["assertion then"] == 3

@@ -331,3 +331,20 @@ def state_changes(state: Mapping[str, Mapping[str, str]], root: Path) -> dict[st
         out[f"{group} removed"] = sorted(f for f, ok in here.items() if not ok)
     out["library new"] = sorted(set(library_modules(root)) - set(state.get("library", {})))
     return out
+
+
+_COMPARED = ("score non-equivalent", "assertion", "survived")
+
+
+def compare_runs(then: Mapping[str, Mapping], now: Mapping[str, Mapping]) -> dict[str, dict]:
+    """Two runs' score rows side by side (``scores.json``'s ``rows``: module -> counts), for the
+    modules of both and the total: per module ``<field> then`` and ``<field> now`` for the score
+    over the non-equivalent mutants, the kills by assertion and the survivors; the module names
+    without ``lib/ftcbook/``, the total last as ``**total**``."""
+    both = sorted((set(then) & set(now)) - {"total"})
+    rows = {}
+    for m in [*both, "total"]:
+        name = "**total**" if m == "total" else m.removeprefix("lib/ftcbook/")
+        rows[name] = {f"{f} {w}": run[m][f] for f in _COMPARED
+                      for w, run in (("then", then), ("now", now))}
+    return rows
