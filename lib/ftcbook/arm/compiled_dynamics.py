@@ -41,8 +41,12 @@ from ftcbook.arm.parameters import R_FIXED, ArmParameters
 from ftcbook.book.checks import as_batch, instance, same_batch
 
 ROOT = Path(__file__).resolve().parents[3]
-CFLAGS = ("-O3", "-march=native", "-shared", "-fPIC")
-"""Flags of the one compilation (part of the cache key)."""
+CFLAGS = ("-O3", "-march=native", "-shared", "-fPIC", "-fno-semantic-interposition",
+          "-ffp-contract=off")
+"""Flags of the one compilation (part of the cache key). ``-fno-semantic-interposition`` lets
+the compiler inline the generated functions into their batch loops (``-fPIC`` alone forbids it);
+``-ffp-contract=off`` keeps every product and sum rounded as written, so that the results do not
+depend on what was inlined where (the two entry routes' builds agree bit for bit)."""
 FUNCTIONS = {"tau": ("q", "qd", "qdd"), "tau_nog": ("q", "qd", "qdd"), "mass": ("q",),
              "bias": ("q", "qd"), "grav": ("q",), "fd": ("q", "qd", "tau")}
 """Generated functions and their inputs (each a 3-vector per state); ``tau_nog`` omits gravity."""
