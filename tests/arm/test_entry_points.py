@@ -125,7 +125,8 @@ def test_the_probe_tells_whether_avx2_vectors_run():
     cpu = Path("/proc/cpuinfo")
     if cpu.exists():
         assert vt.available(cc, cd.CFLAGS) == (" avx2" in cpu.read_text())
-    assert cd.compiled(ARM).vector_trig == vt.available(cc, cd.CFLAGS)
+    c = cd.compiled(ARM)        # the built library calls libmvec's sine exactly when it says so
+    assert (b"_ZGVdN4v_sin" in c.library.read_bytes()) == c.vector_trig
 
 
 def test_a_single_first_input_makes_the_result_single(routes):

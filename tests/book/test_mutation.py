@@ -128,7 +128,7 @@ def test_shape():
 def test_self_check():
     checked()
 
-@pytest.mark.xfail(strict=True, reason="a gap")
+@pytest.mark.xfail(strict=True, reason="toy: a strict xfail that passes, counted as an assertion")
 def test_gap():
     pass
 

@@ -159,14 +159,11 @@ def prove_tail_construction(A: ArrayLike, W: Zonotope, B: ArrayLike, result: MRP
     a = a_float if a_float >= a_star else a_star
     # exact generators: F_s (A^i G0, i < s) and A^s X = (1-a)^{-1} A^{s+j} W', j < s_x
     cols: list[list[fmpq]] = []
-    Pi = G0
+    m, Q = G0.shape[1], GW                  # W' = [G0, r I]: its first m columns are A^i G0
     for _ in range(result.s):
-        cols += _fmpq_columns(Pi)
-        Pi = Aq @ Pi
-    tail = []
-    Q = GW
-    for _ in range(result.s):
+        cols += _fmpq_columns(Dyadic.make(Q.ints[:, :m], Q.exp))
         Q = Aq @ Q
+    tail = []
     for _ in range(sx):
         tail += _fmpq_columns(Q, 1 / (1 - a))
         Q = Aq @ Q
