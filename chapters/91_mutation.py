@@ -31,23 +31,25 @@
 # has noticed a wrong number. A test that stops on an *exception* — a shape error, an index out
 # of range, one of the library's own self-checks — has noticed only that the program broke; a
 # mutant that returns a wrong value of the right shape would pass it. The pytest plugin of
-# `ftcbook.book.mutation` reads the first failure of every mutant's own test run and tells the
-# two apart: an `AssertionError` (or `pytest.raises` that saw no error, or a strict expected
+# `ftcbook.book.mutation` reads every failure of a mutant's own test run and tells the two
+# apart: an `AssertionError` (or `pytest.raises` that saw no error, or a strict expected
 # failure that passed) raised in a test is an assertion; anything else, or an assertion raised
-# inside the library, is an exception. A mutant stopped at its time limit is a third kind, a
+# inside the library, is an exception. The run goes on past exceptions and ends at the first
+# assertion that fails, so a mutant is killed *by an assertion* when any of its tests asserted
+# on the wrong value, and *by an exception* only when every failure was a crash; which test
+# happened to run first does not decide. A mutant stopped at its time limit is a third kind, a
 # timeout, counted as killed.
 #
-# `make mutate` runs `pipelines/mutation.py`; this page only reads what it wrote. The edits are
-# made by cosmic-ray on the real source, in copies of the tree (never in the checkout). Every
-# module with code gets the same number of edits, at places drawn with a fixed seed, one
-# cosmic-ray operator at each place; each mutant runs, with `pytest -x`, the test files that
-# import its module (or, for a module no test imports, those importing the nearest modules
-# that import it). The chapter executions and the pipeline re-runs are never run against a
-# mutant: minutes each. Every selected test file first runs once unmutated; its time sets the
-# limit, and a file failing unmutated is left out. The run takes about an hour on two cores, so
-# neither `make test` nor `make pipelines` runs it: its results are reported as measured at
-# the library state recorded with them, and the last section says how far the library has
-# moved since.
+# `make mutate` runs `pipelines/mutation.py`; this page only reads what it wrote. The edits are made
+# by cosmic-ray on the real source, in copies of the tree (never in the checkout). Every module with
+# code gets the same number of edits, at places drawn with a fixed seed, one cosmic-ray operator at
+# each place; each mutant runs, up to its first failed assertion, the test files that import its
+# module (or, for a module no test imports, those importing the nearest modules that import it). The
+# chapter executions and the pipeline re-runs are never run against a mutant: minutes each. Every
+# selected test file first runs once unmutated; its time sets the limit, and a file failing
+# unmutated is left out. The run takes about an hour on two cores, so neither `make test` nor `make
+# pipelines` runs it: its results are reported as measured at the library state recorded with them,
+# and the last section says how far the library has moved since.
 
 # %%
 from collections import Counter

@@ -7,15 +7,17 @@ times, ``break``/``continue`` swapped, exceptions replaced; not the replacements
 operators nor the removal of decorators, :data:`ftcbook.book.mutation.SKIPPED_OPERATORS`).
 Each mutant runs the test files that import its module (:func:`ftcbook.book.mutation.tests_for`;
 the chapter executions of ``tests/test_chapters.py`` and the pipeline re-runs of
-``tests/test_reproducible.py`` are too slow and never run), with ``pytest -x``, in a copy of
-the tree per worker (the checkout is never edited), and a time limit of
+``tests/test_reproducible.py`` are too slow and never run), until the first assertion that
+fails (the plugin's ``--stop-at-assertion``: past exceptions, unlike ``pytest -x``), in a copy
+of the tree per worker (the checkout is never edited), and a time limit of
 ``TIMEOUT_FACTOR`` times the files' unmutated run plus ``TIMEOUT_EXTRA_S``.
 
 First every selected test file runs once unmutated (the baseline): its time sets the limits,
 and a file that fails unmutated is left out (listed). A mutant is *killed* (a test failed),
 *timeout* (stopped at its limit; counted as killed) or *survived*; a kill is by an *assertion*
-(a test's assertion failed) or by an *exception* (any other error, or a library self-check),
-as the pytest plugin of :mod:`ftcbook.book.mutation` reads it in the mutant's own run.
+(some test's assertion failed) or by an *exception* (every failure was another error, or a
+library self-check), as the pytest plugin of :mod:`ftcbook.book.mutation` reads it in the
+mutant's own run.
 ``data/mutation/equivalent.json`` (kept by hand: mutant id -> why it cannot change behaviour)
 is read, so that the scores are given raw and over the non-equivalent mutants.
 
@@ -73,6 +75,9 @@ BASELINE_TIMEOUT_S = 1200.0
 COPIED = ("lib", "tests", "chapters", "data", "pipelines", "build/casadi", "pyproject.toml",
           "Makefile", "README.md", "environment-requirements.txt")
 """What a worker's copy of the tree holds (the tests read chapters, data and the Makefile)."""
+STOP = "--stop-at-assertion"
+"""How a mutant's run ends (recorded with each run: a cached run made with ``-x``, which ended
+at an exception, is run again, since a later test might have asserted on the wrong value)."""
 THREADS = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
 
 
@@ -102,7 +107,7 @@ def worker_copies(n: int, work: Path, source: Path = ROOT) -> list[Path]:
 def command(copy: Path, tests: list[str]) -> str:
     """The pytest run of ``tests`` in ``copy``, its library first on the path, the plugin on."""
     env = [f"{k}={v}" for k, v in {**THREADS, "PYTHONPATH": str(copy / "lib")}.items()]
-    args = ["env", "-C", str(copy), *env, sys.executable, "-m", "pytest", "-x", "-q",
+    args = ["env", "-C", str(copy), *env, sys.executable, "-m", "pytest", STOP, "-q",
             "-p", "no:cacheprovider", "-p", "ftcbook.book.mutation",
             "--mutation-report", str(copy / "build" / "mutation-report.json"), *tests]
     return shlex.join(args)
@@ -171,7 +176,7 @@ class Runner:
         finally:
             self.free.put(copy)
         timed_out = test_outcome == TestOutcome.KILLED and output == "timeout"
-        return {"report": report, "timed_out": timed_out, "seconds": seconds}
+        return {"report": report, "timed_out": timed_out, "seconds": seconds, "stop": STOP}
 
 
 class Cache:
@@ -197,8 +202,16 @@ class Cache:
             del self.data[name]
 
     def get(self, name: str, files: list[str]) -> dict | None:
+        """The cached run, unless its files changed or it ended at an exception under another
+        stopping rule than :data:`STOP` (then its kind might differ)."""
         hit = self.data.get(name)
-        return hit["run"] if hit is not None and hit["key"] == self.key(files) else None
+        if hit is None or hit["key"] != self.key(files):
+            return None
+        run = hit["run"]
+        if run.get("stop") != STOP and mu.outcome(run["report"], run["timed_out"]) == (
+                "killed", "exception"):
+            return None
+        return run
 
     def put(self, name: str, files: list[str], run: dict) -> None:
         self.data[name] = {"key": self.key(files), "run": run}
@@ -248,8 +261,7 @@ def record(c: mu.Candidate, run: dict | None, via: str, tree: Path) -> dict:
         res, kind, first = "survived", None, {}
     else:
         res, kind = mu.outcome(run["report"], run["timed_out"])
-        failures = (run["report"] or {}).get("failures") or [{}]
-        first = failures[0] if res == "killed" else {}
+        first = mu.deciding_failure(run["report"]) if res == "killed" else {}
     before, after = edit(c, tree)
     return {"id": c.ident, "module": c.module, "line": c.start[0], "column": c.start[1],
             "operator": c.operator.split("/")[-1], "before": before, "after": after,
@@ -281,7 +293,7 @@ def select(modules: list[str], base: dict[str, dict],
     selection, limits = {}, {}
     for m, sel in mu.tests_for(tree, modules).items():
         tests = sorted((t for t in sel["tests"] if base.get(t, {}).get("passed")),
-                       key=lambda t: base[t]["seconds"])   # the quickest first: -x stops early
+                       key=lambda t: base[t]["seconds"])   # the quickest first: stops early
         via = sel["via"] if tests else "no test"
         selection[m] = {"tests": tests, "via": via}
         limits[m] = TIMEOUT_FACTOR * sum(base[t]["seconds"] for t in tests) + TIMEOUT_EXTRA_S

@@ -137,23 +137,29 @@ def test_fine():
 '''
 
 
-def test_plugin_reports_each_failure_with_its_kind(tmp_path):
-    (tmp_path / "lib").mkdir()
+def toy_run(tmp_path, tests, *flags):
+    """The toy tree's ``tests`` run under the plugin (``flags`` added); its report."""
+    (tmp_path / "lib").mkdir(exist_ok=True)
     (tmp_path / "lib" / "toylib.py").write_text(
         "def area(s):\n    return s * 3 if s > 0 else 0.0\n\n"
         "def checked():\n    assert False, 'self-check'\n")
-    (tmp_path / "tests").mkdir()
+    (tmp_path / "tests").mkdir(exist_ok=True)
     (tmp_path / "tests" / "test_toy.py").write_text(TOY_TESTS)
     (tmp_path / "tests" / "test_broken.py").write_text("import toylib.missing\n")
     (tmp_path / "pyproject.toml").write_text("[tool.pytest.ini_options]\n")
     report = tmp_path / "report.json"
+    report.unlink(missing_ok=True)
     proc = subprocess.run(
         [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p",
          "ftcbook.book.mutation", "--mutation-report", str(report),
-         "--continue-on-collection-errors", "tests"], cwd=tmp_path, capture_output=True,
+         "--continue-on-collection-errors", *flags, *tests], cwd=tmp_path, capture_output=True,
         text=True, env={"PYTHONPATH": f"{tmp_path / 'lib'}:{ROOT / 'lib'}", "PATH": ""})
     assert proc.returncode == 1, proc.stdout + proc.stderr
-    got = json.loads(report.read_text())
+    return json.loads(report.read_text())
+
+
+def test_plugin_reports_each_failure_with_its_kind(tmp_path):
+    got = toy_run(tmp_path, ["tests"])
     assert got["exitstatus"] == 1 and got["cpu s"] > 0
     kinds = {f["nodeid"].split("::")[-1]: (f["kind"], f["exception"]) for f in got["failures"]}
     assert kinds == {
@@ -165,12 +171,41 @@ def test_plugin_reports_each_failure_with_its_kind(tmp_path):
         "test_self_check": ("exception", "AssertionError"),  # raised in the library
         "test_gap": ("assertion", "XPASS(strict)"),
     }
-    assert mu.outcome(got, timed_out=False) == ("killed", "exception")   # the first failure
+    # the collection error came first; an assertion failed too, and that decides the kind
+    assert got["failures"][0]["kind"] == "exception"
+    assert mu.outcome(got, timed_out=False) == ("killed", "assertion")
+    assert mu.deciding_failure(got)["nodeid"].endswith("test_value")
+
+
+def test_stop_at_assertion_runs_past_exceptions_only(tmp_path):
+    """``--stop-at-assertion`` ends the run after the first failed assertion (the tests after it
+    never run), and runs every test when all failures are exceptions."""
+    got = toy_run(tmp_path, ["tests"], "--stop-at-assertion")
+    assert [f["nodeid"].split("::")[-1] for f in got["failures"]] == [
+        "tests/test_broken.py", "test_value"]
+    assert mu.outcome(got, timed_out=False) == ("killed", "assertion")
+    only = ["tests/test_toy.py::test_shape", "tests/test_toy.py::test_self_check",
+            "tests/test_toy.py::test_fine"]
+    got = toy_run(tmp_path, only, "--stop-at-assertion")
+    assert [f["kind"] for f in got["failures"]] == ["exception", "exception"]
+    assert mu.outcome(got, timed_out=False) == ("killed", "exception")
+    xpass = toy_run(tmp_path, ["tests/test_toy.py::test_gap", "tests/test_toy.py::test_shape"],
+                    "--stop-at-assertion")
+    assert [f["exception"] for f in xpass["failures"]] == ["XPASS(strict)"]   # stopped there
 
 
 def test_outcome_of_a_run():
     fail = {"exitstatus": 1, "failures": [{"kind": "assertion"}, {"kind": "exception"}]}
     assert mu.outcome(fail, timed_out=False) == ("killed", "assertion")
+    late = {"exitstatus": 1, "failures": [{"kind": "exception", "nodeid": "a"},
+                                          {"kind": "exception", "nodeid": "b"},
+                                          {"kind": "assertion", "nodeid": "c"}]}
+    assert mu.outcome(late, timed_out=False) == ("killed", "assertion")
+    assert mu.deciding_failure(late)["nodeid"] == "c"
+    crash = {"exitstatus": 1, "failures": [{"kind": "exception", "nodeid": "a"},
+                                           {"kind": "exception", "nodeid": "b"}]}
+    assert mu.outcome(crash, timed_out=False) == ("killed", "exception")
+    assert mu.deciding_failure(crash)["nodeid"] == "a"
     assert mu.outcome(None, timed_out=True) == ("timeout", "timeout")
     assert mu.outcome({"exitstatus": 0, "failures": []}, timed_out=False) == ("survived", None)
     assert mu.outcome(None, timed_out=False) == ("error", None)

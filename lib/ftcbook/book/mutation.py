@@ -10,7 +10,10 @@ time; this module holds what the book adds around it, for ``pipelines/mutation.p
 * how a kill happened (:func:`kill_kind`): a test's assertion failed (``assertion``), or an
   exception stopped it — a shape error, a library self-check, an import error (``exception``).
   The pytest plugin of this module (``-p ftcbook.book.mutation --mutation-report PATH``) writes
-  each failure's kind to ``PATH`` during the mutant's own test run, so nothing is re-run;
+  each failure's kind to ``PATH`` during the mutant's own test run, so nothing is re-run; with
+  ``--stop-at-assertion`` the run goes on past exceptions and ends at the first assertion that
+  fails, so a mutant counts as killed by an assertion when any of its tests asserted on a wrong
+  value, whatever the order the tests ran in;
 * the scores, raw and over the mutants not judged equivalent (:func:`score_rows`).
 
 Only the standard library is imported at module level: the plugin loads before the tests.
@@ -212,10 +215,28 @@ _KINDS: dict[tuple[str, str], dict] = {}
 """Node id and phase -> the exception and its kind (:func:`kill_kind`)."""
 
 
+_SESSION: list = []
+"""The pytest session of this run, for :func:`_stop_if_asserted`."""
+
+
 def pytest_addoption(parser) -> None:
-    """``--mutation-report PATH``: where the plugin writes the run's failures."""
+    """``--mutation-report PATH``: where the plugin writes the run's failures;
+    ``--stop-at-assertion``: end the run at the first failure that is an assertion (instead of
+    ``-x``, which ends it at the first failure of any kind)."""
     parser.addoption("--mutation-report", default=None,
                      help="write the kind of every failure (assertion/exception) to this JSON")
+    parser.addoption("--stop-at-assertion", action="store_true", default=False,
+                     help="stop at the first failed assertion; run on past exceptions")
+
+
+def pytest_sessionstart(session) -> None:
+    _SESSION[:] = [session]
+
+
+def _stop_if_asserted(kind: str) -> None:
+    """With ``--stop-at-assertion``, ask pytest to stop after the current test."""
+    if kind == "assertion" and _SESSION and _SESSION[0].config.getoption("--stop-at-assertion"):
+        _SESSION[0].shouldfail = "a test's assertion failed (--stop-at-assertion)"
 
 
 def pytest_runtest_logreport(report) -> None:
@@ -223,15 +244,18 @@ def pytest_runtest_logreport(report) -> None:
     if report.failed:
         xpassed = str(report.longrepr).startswith("[XPASS(strict)]")
         _FAILED.append((report.nodeid, report.when, xpassed))
+        if xpassed:                 # no exception follows: a refuted expectation
+            _stop_if_asserted("assertion")
 
 
 def pytest_exception_interact(node, call, report) -> None:
     """Classify the exception of a failed test phase or collection."""
     when = getattr(report, "when", None) or "collect"
-    _KINDS[(report.nodeid, when)] = {"exception": call.excinfo.typename,
-                                     "kind": kill_kind(call.excinfo.value, node.config.rootpath)}
+    kind = kill_kind(call.excinfo.value, node.config.rootpath)
+    _KINDS[(report.nodeid, when)] = {"exception": call.excinfo.typename, "kind": kind}
     if when == "collect":
         _FAILED.append((report.nodeid, when, False))
+    _stop_if_asserted(kind)
 
 
 def failures() -> list[dict]:
@@ -264,8 +288,10 @@ def outcome(report: Mapping | None, timed_out: bool) -> tuple[str, str | None]:
     """A mutant's ``(outcome, kill kind)`` from the plugin's report of its test run.
 
     ``("timeout", "timeout")`` when the run was stopped; ``("survived", None)`` when pytest
-    exited 0; ``("killed", kind)`` with the kind of the first failure; ``("error", None)`` when
-    the run failed without a report or without a failure (pytest could not start: not a kill).
+    exited 0; ``("killed", "assertion")`` when any failure was an assertion on a value (the run
+    goes on past exceptions, ``--stop-at-assertion``), else ``("killed", kind)`` with the kind
+    of the first failure; ``("error", None)`` when the run failed without a report or without
+    a failure (pytest could not start: not a kill).
     """
     if timed_out:
         return "timeout", "timeout"
@@ -274,8 +300,14 @@ def outcome(report: Mapping | None, timed_out: bool) -> tuple[str, str | None]:
     if report["exitstatus"] == 0:
         return "survived", None
     if report["failures"]:
-        return "killed", report["failures"][0]["kind"]
+        return "killed", deciding_failure(report)["kind"]
     return "error", None
+
+
+def deciding_failure(report: Mapping) -> dict:
+    """The failure that decides a killed mutant's kind: the first assertion, else the first."""
+    fails = report["failures"]
+    return next((f for f in fails if f["kind"] == "assertion"), fails[0])
 
 
 def score_rows(records: Sequence[Mapping], equivalent: Mapping[str, str]) -> dict[str, dict]:
