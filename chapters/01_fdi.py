@@ -228,12 +228,17 @@ assert tail_v.proved and tail_delta < 1e-9
 assert tail_eps <= design.tracking.eps * (1 + 1e-12)
 
 # %% [markdown]
-# **Rigorous re-check.** The margins above are of the size of rounding, so they prove nothing by
-# themselves. `ftcbook.rigor` decides each claim again in exact rationals (every float is one):
+# **Rigorous re-check.** A float margin proves nothing by itself when it is of the size of
+# rounding. `ftcbook.rigor` decides each claim again in exact rationals (every float is one):
 # the inclusion $\Gamma\Omega\oplus\Psi\Delta\subseteq\Omega$ on exact facet normals, the
 # certificate behind $\varepsilon$ with the exact powers of $A - L^iC^i$, and the observers'
-# stability by an exact Schur–Cohn test. A refuted set is scaled about its centre by the first
-# factor $1+10^{-12}$, $1+10^{-9}$, … above the exact smallest invariant scaling, and proved again.
+# stability by an exact Schur–Cohn test. The sets here are computed with *outward rounding*
+# (`ftcbook.sets.outward`): $\alpha$ and $\varepsilon$ are raised by bounds on every rounding
+# of Algorithm 1, in the gauge of the disturbance set, so that the float set itself is
+# invariant, with a margin of about $10^{-14}$ instead of $\pm10^{-17}$. To show what that
+# changes, the same sets are also computed on the floats as they come and decided exactly.
+# A set refuted as computed would be scaled about its centre by the first factor
+# $1+10^{-12}$, $1+10^{-9}$, … above the exact smallest invariant scaling, and proved again.
 
 # %%
 proofs = [book_checks.prove_estimation_set(design, i) for i in range(3)]
@@ -251,8 +256,9 @@ claims.add("RPI sets S~^i and S^τ_z (Raković–Fiacchini)", "Sec. 2.3, Fig. 2"
            f"force, homothety ≤ {max(homo):.4f}", "holds",
            evidence=min_margin > -1e-9 and eps_ok and all(inside)
            and all(g <= 1 + 1e-9 for g in homo),
-           proved=f"{3 - len(refuted)} of 3 S~^i proved as computed, all after scaling by "
-           f"≤ 1 + {max(pr.gamma for pr in proofs) - 1:.0e}; their ε proved (below); the "
+           proved=f"{3 - len(refuted)} of 3 S~^i proved as computed (outward rounding), "
+           f"all after scaling by ≤ {max(pr.gamma for pr in proofs):.12g}; their ε proved "
+           f"(below); the "
            f"4-D S^τ_z by its construction (invariant, ε {tail_eps:.3e}), the float set "
            f"within {tail_delta:.0e} of it")
 above = {i: proofs[i].eps_excess(design.estimation[i].eps) for i in eps_bad}
@@ -260,12 +266,26 @@ print("refuted as computed:", [f"S~^{i + 1}" for i in refuted], "; printed ε re
       {f"S~^{i + 1}": f"exact ε above it by {r:.1e} (relative)" for i, r in above.items()})
 
 # %% [markdown]
-# The exact margins sit within rounding of the float ones, so the float sign can go either way:
-# a margin of $10^{-17}$ computed with errors of that size decides nothing, and only the exact
-# verdict counts. A refuted set fails by far less than any simulation could see, and scaled by
-# the factor in the table it is invariant in exact arithmetic. Nothing downstream breaks: every
-# set built from the $\tilde S^i$ (the box, the tracking set, the residual sets) grows with them
-# by at most the same factor, which the separation proofs of Sec. 4 take into account.
+# What the outward rounding buys: the same three sets built by Algorithm 1 on the floats as they
+# come (same $s$, $\alpha$ short by a few $10^{-12}$), their float margins, and the exact verdict
+# on each, beside the exact margin of the set the chapter uses.
+
+# %%
+plain = book_checks.plain_float_sets(design, 1e-3)
+show_table([[f"S~^{i + 1}", m, v.status, proofs[i].rpi.bounds[0], proofs[i].rpi.status]
+            for i, (m, v) in enumerate(plain)], ["set", "plain float margin", "plain, exact",
+           "outward, exact margin", "outward, exact"], fmt={"plain float margin": "+.1e",
+           "outward, exact margin": "+.1e"})
+plain_refuted = sum(v.refuted for _, v in plain)
+assert not refuted and all(pr.rpi.bounds[0] > 1e-15 for pr in proofs)
+
+# %% [markdown]
+# On the plain floats the margins are $\pm10^{-17}$ and their sign decides nothing: a negative
+# float margin can be proved exactly and a refuted set can look invariant (the table: the plain
+# sets' float and exact verdicts disagree where the margin is pure rounding). Outward rounding
+# removes the question at its source, at a price of a few $10^{-12}$ on $\alpha$: every
+# $\tilde S^i$ is proved invariant as computed, with an exact margin above $10^{-15}$, so no
+# set needs inflating and the separation proofs of Sec. 4 use the sets as they are ($\gamma=1$).
 #
 # Where the printed $\varepsilon$ is refuted, the exact bound exceeds it in
 # the last digits, and the rounded-up value is the one proved. The chapter's target rows:
@@ -273,9 +293,9 @@ print("refuted as computed:", [f"S~^{i + 1}" for i in refuted], "; printed ε re
 # %%
 worst = min(proofs, key=lambda pr: pr.rpi.bounds[0]).rpi
 claims.target("rigorous re-check: every S~^i RPI (exact rationals)", "issue 19",
-              f"{3 - len(refuted)} of 3 proved as computed; worst margin {worst.bounds[0]:+.2e} "
-              f"({worst.status}); inflated by at most {max(pr.gamma for pr in proofs) - 1:.0e}: "
-              "all proved", "met after inflation" if refuted else "met",
+              f"{3 - len(refuted)} of 3 proved as computed (outward rounding; on plain floats "
+              f"{plain_refuted} of 3 refuted); worst margin {worst.bounds[0]:+.2e} "
+              f"({worst.status})", "met after inflation" if refuted else "met",
               evidence=all(pr.rpi.proved or pr.inflated.proved for pr in proofs))
 claims.target("rigorous re-check: certified ε of each S~^i", "issue 19",
               f"printed ε proved for {3 - len(eps_bad)} of 3; proved instead: "
@@ -438,11 +458,13 @@ claims.add("the circle reference keeps the separation (16)", "Sec. 4 / Fig. 3", 
            f"with 200 samples a turn: margins {np.round(sep, 2).tolist()} > 0; a set-point at "
            f"the origin has margin {origin:.2f}, violating (17)", "holds for this sampling",
            evidence=np.all(sep > 0) and origin < 0,
-           proved="on the 30 closest samples, with the inflated sets (below)")
+           proved="on the 30 closest samples, with the sets as proved (below)")
 
 # %% [markdown]
-# The separation above is a floating-point margin too. We prove it in rationals for the inflated
-# sets: every set in (14) is centred at the origin, so scaling the $\tilde S^i$ by $\gamma\ge1$
+# The separation above is a floating-point margin too. We prove it in rationals for the sets as
+# proved invariant, scaled by the largest inflation $\gamma$ they needed ($\gamma = 1$ here, the
+# argument covers any $\gamma\ge1$): every set in (14) is centred at the origin, so scaling the
+# $\tilde S^i$ by $\gamma\ge1$
 # scales each term, hence each obstacle, by at most $\gamma$, and a reference point proved outside
 # $\gamma$ times the obstacle stays separated. One exact proof costs about 10 ms, so we prove the
 # ten samples of the circle closest to each obstacle (the others are farther by the float margins).
@@ -460,7 +482,7 @@ sep_v = book_checks.prove_closest_separation(design, gam, xbar, ubar, n=10)
 sep_all = all_of(f"circle reference outside the obstacles scaled by {gam}", sep_v)
 rig_rows.append(book_checks.verdict_row(f"(17), 30 closest samples, sets × {gam}", sep_all,
                                         float(sep.min())))
-claims.target("rigorous re-check: separation (16) with the inflated sets", "issue 19",
+claims.target("rigorous re-check: separation (16) with the sets as proved", "issue 19",
               f"{sum(v.proved for v in sep_v)} of {len(sep_v)} closest samples proved, smallest "
               f"gap {sep_all.bounds[0]:.3f}", "met" if sep_all.proved else "not met",
               evidence=sep_all.proved == all(v.proved for v in sep_v))
@@ -547,13 +569,15 @@ plt.show()
 # `make bench` times, in one run, our zonotope construction of the $\tilde S^i$ against a
 # vertex-enumeration baseline of the kind a polytope library offers (pytope-style: repeated
 # Minkowski sums of vertex sets, each pruned by a convex hull), given the same $s$ and $\alpha$
-# so that both compute the same set — their support functions agree in 64 directions.
+# so that both compute the same set — their support functions agree in 64 directions. Like the
+# baseline, ours runs on the floats as they come; the outward-rounded sets the chapter uses
+# cost the column beside it.
 
 # %%
 bench = read_json("data/fdi/bench_rpi.json", "bench")
 rows = study.bench_rows(bench)
-show_table(rows, fmt={"ε": ".0e", "ours (ms)": ".2f", "baseline (ms)": ".1f",
-                      "baseline / ours": ".0f"})
+show_table(rows, fmt={"ε": ".0e", "ours (ms)": ".2f", "outward (ms)": ".2f",
+                      "baseline (ms)": ".1f", "baseline / ours": ".0f"})
 ratios = [r["baseline / ours"] for r in rows]
 print(f"best of {bench['repeats']} runs on {bench['machine']['cpu_count']} cores")
 met = min(ratios) >= 10
@@ -641,9 +665,9 @@ claims.show()
 #   observer's error — without which the guarantee fails after a repair.
 # - A 33 000-trial campaign that tests the guarantee where it applies and shows what breaks
 #   where it does not.
-# - Every certificate above re-decided in exact rational arithmetic (issue 19): which invariant
-#   sets hold exactly as computed and which need a relative inflation of $10^{-12}$, the
-#   $\varepsilon$ actually proved, the observers' stability, and the separation (17) at the
-#   reference's closest samples for the inflated sets, with the seconds each proof costs (the
-#   table before the claims). The separation is proved at 30 samples, not at all 400: a proof
+# - Every certificate above re-decided in exact rational arithmetic (issue 19): the invariant
+#   sets, outward-rounded, hold exactly as computed (the plain float ones can fail by
+#   $10^{-17}$), the $\varepsilon$ actually proved, the observers' stability, and the separation
+#   (17) at the reference's closest samples, with the seconds each proof costs (the table
+#   before the claims). The separation is proved at 30 samples, not at all 400: a proof
 #   costs about 10 ms, and the samples left out are the farther ones.

@@ -95,8 +95,10 @@ assert all(r["ours / peer"] is None or r["ours / peer"] > 0 for r in dynamics)
 #
 # The outer approximation of the minimal robust positively invariant set of each sensor's
 # estimation error: our zonotope implementation (support functions, no vertex enumeration)
-# against the same algorithm on vertices, at three accuracies ε. The speed-up is the other way
-# round from the table above: the *baseline's* time divided by ours, so larger is better for us.
+# against the same algorithm on vertices, at three accuracies ε, both on the floats as they
+# come (the outward-rounded default, which makes our set invariant as computed, is timed
+# beside). The speed-up is the other way round from the table above: the *baseline's* time
+# divided by ours, so larger is better for us.
 # A smaller ε takes more terms of the Minkowski sum, hence more generators for us and more
 # vertices to sum and prune for the baseline.
 

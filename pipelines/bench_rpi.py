@@ -6,7 +6,9 @@ observer gains ``L^i`` (matched to the sensors by the poles they give, which mus
 [0.9, 0.95]), and for ``eps`` in {1e-2, 1e-3, 1e-4}, this times (best of ``--repeats``):
 
 * ours: :func:`ftcbook.sets.invariance.mrpi_outer` (Rakovic et al. 2005, Algorithm 1, on zonotopes:
-  the search for ``s`` and ``alpha`` included);
+  the search for ``s`` and ``alpha`` included), on the floats as they come (``outward=False``),
+  like the baseline; and beside it the default, outward-rounded (:mod:`ftcbook.sets.outward`),
+  whose extra cost is the rounding bounds;
 * the baseline (the way pytope/MPT-style polytope code does it): ``F_s`` built from vertex sets by
   ``s - 1`` Minkowski sums (all pairwise vertex sums), each followed by
   ``scipy.spatial.ConvexHull`` to prune to the hull vertices, with *our* ``s`` and ``alpha`` given
@@ -106,12 +108,12 @@ def scaling_case(n: int, rng: np.random.Generator, repeats: int, progress: tqdm)
     A = rng.standard_normal((n, n))
     A *= SCALING_RHO / spectral_radius(A)
     W = Zonotope.from_box(np.ones(n))
-    res = mrpi_outer(A, W, SCALING_EPS)
+    res = mrpi_outer(A, W, SCALING_EPS, outward=False)
     D = np.vstack([np.eye(n), np.eye(n)])  # facet normals of the unit box (h = 1), then e_j
     h = support_floor(A, W.generators, D, res.s)
     if not np.isclose(h[res.s], max(res.alpha, 0.0), rtol=1e-9, atol=1e-15):
         raise RuntimeError(f"the floor's alpha {h[res.s]} differs from ours {res.alpha} (n={n})")
-    times = best_times({"ours": lambda: mrpi_outer(A, W, SCALING_EPS),
+    times = best_times({"ours": lambda: mrpi_outer(A, W, SCALING_EPS, outward=False),
                         "floor": lambda: support_floor(A, W.generators, D, res.s)},
                        repeats, progress)
     flops = floor_flops(n, n, res.s, D.shape[0])
@@ -134,8 +136,13 @@ def baseline_vertices(A: np.ndarray, Wv: np.ndarray, s: int, alpha: float) -> np
 
 def bench_case(A: np.ndarray, W: Zonotope, B: np.ndarray, eps: float, repeats: int,
                D: np.ndarray, progress: tqdm) -> dict:
-    """Compute, cross-check and time one (system, eps) pair."""
-    res = mrpi_outer(A, W, eps, B=B)
+    """Compute, cross-check and time one (system, eps) pair. Ours is timed as Algorithm 1 on
+    the floats (``outward=False``), like the baseline; the outward-rounded default, which makes
+    the float set RPI as computed, is timed beside it."""
+    res = mrpi_outer(A, W, eps, B=B, outward=False)
+    out = mrpi_outer(A, W, eps, B=B)
+    if out.s != res.s or not out.outward:
+        raise RuntimeError(f"the outward search took s = {out.s}, the plain one {res.s}")
     Wx = W.linear_map(B)
     Wv = Wx.center + np.array(list(itertools.product([-1.0, 1.0], repeat=Wx.n_generators))) \
         @ Wx.generators.T
@@ -149,7 +156,8 @@ def bench_case(A: np.ndarray, W: Zonotope, B: np.ndarray, eps: float, repeats: i
     margin = verify_rpi(A, W, res.Omega, B=B)
     if margin < -1e-9:
         raise RuntimeError(f"Omega is not RPI (margin {margin:.2e}) at eps={eps}")
-    times = best_times({"ours": lambda: mrpi_outer(A, W, eps, B=B),
+    times = best_times({"ours": lambda: mrpi_outer(A, W, eps, B=B, outward=False),
+                        "outward": lambda: mrpi_outer(A, W, eps, B=B),
                         "baseline": lambda: baseline_vertices(A, Wv, res.s, res.alpha)},
                        repeats, progress)
     return {"s": res.s, "alpha": res.alpha, "eps_certified": res.eps, "method": res.method,
@@ -157,7 +165,9 @@ def bench_case(A: np.ndarray, W: Zonotope, B: np.ndarray, eps: float, repeats: i
             "vertices_ours": res.Omega.vertices_2d().shape[0], "vertices_baseline": V.shape[0],
             "support_rel_diff": rel, "rpi_margin": margin,
             "seconds_ours": times["ours"], "seconds_baseline": times["baseline"],
-            "ratio_baseline_over_ours": times["baseline"] / times["ours"]}
+            "ratio_baseline_over_ours": times["baseline"] / times["ours"],
+            "seconds_outward": times["outward"], "alpha_outward": out.alpha,
+            "eps_outward": out.eps, "rpi_margin_outward": verify_rpi(A, W, out.Omega, B=B)}
 
 
 def main(argv: list[str] | None = None) -> Path:

@@ -70,10 +70,10 @@ def test_dynamics_and_invariant_set_rows():
     assert set(perf.FORMATS["dynamics"]) <= set(rows[0])
     rpi = {"sensors": {"1": {"results": {"1e-02": {
         "s": 7, "generators": 10, "vertices_baseline": 40, "seconds_ours": 0.002,
-        "seconds_baseline": 0.05, "ratio_baseline_over_ours": 25.0}}}}}
+        "seconds_outward": 0.0025, "seconds_baseline": 0.05, "ratio_baseline_over_ours": 25.0}}}}}
     assert perf.invariant_set_rows(rpi) == [{
         "sensor": "1", "ε": 0.01, "s": 7, "generators": 10, "vertices": 40, "ours (ms)": 2.0,
-        "baseline (ms)": 50.0, "baseline / ours": 25.0}]
+        "outward (ms)": 2.5, "baseline (ms)": 50.0, "baseline / ours": 25.0}]
     rpi["scaling"] = {"cases": [{"n": 4, "s": 9, "generators": 36, "seconds_ours": 3e-4,
                                  "seconds_floor": 1e-4, "ratio_ours_over_floor": 3.0,
                                  "floor_gflops": 0.5}]}

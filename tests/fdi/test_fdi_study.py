@@ -85,17 +85,23 @@ def test_switch_run_counts_what_the_simulation_shows(design: FDIDesign) -> None:
     assert rows["a"]["worst detection delay (samples)"] == max(run.delays)
     with pytest.raises(dataclasses.FrozenInstanceError):   # a run's record cannot be edited
         run.delays = []
+    # without a seed, a run is the chapter's (seed 3): the same draws, not another sample
+    again = study.switch_run(design, xbar, ubar, faults, dwell=dwell, n_trials=2)
+    seeded = study.switch_run(design, xbar, ubar, faults, dwell=dwell, rng=3, n_trials=2)
+    np.testing.assert_array_equal(again.sim.x, seeded.sim.x)
+    assert not np.array_equal(again.sim.x[:, :60], run.sim.x[:2, :60])    # seed 4 differs
 
 
 def test_bench_rows_and_agreement() -> None:
     entry = {"s": 10, "generators": 20, "vertices_baseline": 40, "seconds_ours": 0.002,
-             "seconds_baseline": 0.05, "ratio_baseline_over_ours": 25.0,
+             "seconds_outward": 0.003, "seconds_baseline": 0.05, "ratio_baseline_over_ours": 25.0,
              "support_rel_diff": 1e-15, "rpi_margin": -1e-17}
     bench = {"sensors": {"1": {"results": {"1e-02": entry}},
                          "2": {"results": {"1e-03": dict(entry, rpi_margin=-1e-3)}}}}
     rows = study.bench_rows(bench)
     assert [(r["sensor"], r["ε"]) for r in rows] == [("1", 1e-2), ("2", 1e-3)]
     assert rows[0]["ours (ms)"] == pytest.approx(2.0)
+    assert rows[0]["outward (ms)"] == pytest.approx(3.0)
     assert rows[0]["baseline (ms)"] == pytest.approx(50.0)
     assert rows[0]["baseline / ours"] == 25.0
     assert not study.bench_sets_agree(bench)

@@ -65,7 +65,7 @@ def test_worst_support_is_attained_by_the_sign_input(design):
 
 def test_excess_agrees_with_the_vertices(design):
     E = error_set_excess(design)
-    assert np.all(np.diag(E) == 0)
+    assert np.all(np.diag(E) <= 1e-15)                   # a set against itself: rounding
     for i, j in [(2, 1), (0, 1), (1, 0)]:
         V = design.estimation[j].Omega.vertices_2d()
         margin = Membership.of(design.estimation[i].Omega).margin(V).max()

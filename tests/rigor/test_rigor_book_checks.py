@@ -68,10 +68,18 @@ def test_estimation_verdicts_agree_with_floats(design, proofs):
 
 
 def test_set_shrunk_by_1e13_is_refuted(design, proofs):
+    # The plain float set of Algorithm 1 is invariant with no margin: shrunk by 1e-13 it fails.
+    # The book's outward set keeps an exact margin of about 1e-14: shrunk by 1e-14 it still
+    # holds, by 1e-10 (which moves its facets by ~1e-12) it fails.
+    from ftcbook.sets.invariance import mrpi_outer
+
     i = next(k for k, pr in enumerate(proofs) if pr.rpi.proved)
     F, Bd, D = bc.error_system(design, i)
-    shrunk = bc.scaled(design.estimation[i].Omega, 1 - 1e-13)
-    assert prove_rpi(F, D, shrunk, B=Bd).refuted
+    plain = mrpi_outer(F, D, 1e-3, B=Bd, outward=False).Omega
+    assert prove_rpi(F, D, bc.scaled(plain, 1 - 1e-13), B=Bd).refuted
+    Omega = design.estimation[i].Omega
+    assert prove_rpi(F, D, bc.scaled(Omega, 1 - 1e-14), B=Bd).proved
+    assert prove_rpi(F, D, bc.scaled(Omega, 1 - 1e-10), B=Bd).refuted
 
 
 def test_points_outside_scaled_obstacle(design):
@@ -150,4 +158,5 @@ def test_estimation_rows(design, proofs):
 def test_eps_excess_sign(design, proofs):
     for i, pr in enumerate(proofs):
         excess = pr.eps_excess(design.estimation[i].eps)
-        assert (excess > 0) == pr.eps.refuted and abs(excess) < 1e-12
+        # the outward eps lies above the exact one by its rounding bounds (relative ~5e-10)
+        assert (excess > 0) == pr.eps.refuted and abs(excess) < 1e-8

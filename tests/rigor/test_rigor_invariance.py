@@ -26,7 +26,7 @@ def mrpi_case(seed):
     rng = np.random.default_rng(seed)
     A = stable(rng, 2)
     W = Zonotope.from_box(rng.uniform(0.05, 1.0, 2), 0.1 * rng.normal(size=2))
-    return A, W, mrpi_outer(A, W, 1e-3)
+    return A, W, mrpi_outer(A, W, 1e-3, outward=False)   # the plain float construction
 
 
 def scaled(Z, gamma):

@@ -204,24 +204,42 @@ def brute_force_search(A, W, eps):
 
 
 @FAST
-@given(SEEDS, st.sampled_from([2, 3]), st.sampled_from([1e-2, 1e-4]))
-def test_batched_search_agrees_with_a_one_by_one_scan(seed, n, eps):
-    # Spectral radii up to 0.97 make s cross the first batches (64, 128 blocks), where the
-    # running sums M(s) are carried from one batch to the next.
+@given(SEEDS, st.sampled_from([2, 3]), st.sampled_from([1e-2, 1e-4]), st.booleans())
+def test_batched_search_agrees_with_a_one_by_one_scan(seed, n, eps, fixed_batches):
+    # Spectral radii up to 0.97 make s cross the batches, where the running sums M(s) are carried
+    # from one batch to the next: always so with the first batch fixed at 64 blocks, and
+    # wherever the predicted first batch falls short.
+    from ftcbook.sets import invariance
+
     A, W, _ = random_system(seed, n, rho_max=0.97)
     W0 = Zonotope(np.zeros(n), W.reduce_parallel().generators)
-    res = mrpi_outer(A, W0, eps)
+    predict = invariance._first_batch
+    try:
+        if fixed_batches:
+            invariance._first_batch = lambda rho, shrink: 64
+        res = mrpi_outer(A, W0, eps, outward=False)
+    finally:
+        invariance._first_batch = predict
     s, alpha, certified = brute_force_search(A, W0, eps)
     assert res.s == s
     assert res.alpha == pytest.approx(alpha, rel=1e-9, abs=1e-15)
     assert res.eps == pytest.approx(certified, rel=1e-9, abs=1e-15)
 
 
+def test_first_batch_covers_the_predicted_s():
+    from ftcbook.sets.invariance import _first_batch
+
+    # rho^s* = shrink at s* = log(1e-3) / log(0.95) = 134.7; 1.25 s* = 168.3 -> 256 blocks
+    assert _first_batch(0.95, 1e-3) == 256
+    assert _first_batch(0.5, 0.1) == 64            # 1.25 * 3.3 blocks: the floor of 64
+    assert _first_batch(0.95, 1.5) == 64 and _first_batch(0.0, 1e-3) == 64   # no prediction
+
+
 def test_search_crosses_batches_on_a_slow_mode():
     # A slow real mode (0.98) needs s well beyond the first batch of 64 blocks.
     A = np.array([[0.98, 0.1], [0.0, 0.5]])
     W = Zonotope.from_box([1.0, 0.5])
-    res = mrpi_outer(A, W, 1e-3)
+    res = mrpi_outer(A, W, 1e-3, outward=False)
     s, alpha, certified = brute_force_search(A, W, 1e-3)
     assert res.s == s and res.s > 128
     assert res.alpha == pytest.approx(alpha, rel=1e-12)

@@ -214,13 +214,16 @@ def test_facet_limit_and_bad_inputs():
 @given(st.integers(0, 2**32 - 1), st.integers(1, 60), st.integers(1, 4))
 def test_group_rows_is_numpys_unique(seed, rows, cols):
     # Few distinct values, so that equal rows (and -0.0 against 0.0) are common.
-    from ftcbook.sets.zonotope import _group_rows
+    from ftcbook.sets.directions import group_rows
 
     X = np.random.default_rng(seed).integers(-2, 3, size=(rows, cols)) * 0.5
     X[X == 0] *= -1.0
-    first, label = _group_rows(X)
+    first, label = group_rows(X)
     _, first_np, label_np = np.unique(X, axis=0, return_index=True, return_inverse=True)
     np.testing.assert_array_equal(first, first_np)
+    if label is None:       # no two rows equal: each its own group, the label its rank
+        assert len(first_np) == rows
+        label = np.argsort(first)
     np.testing.assert_array_equal(label, label_np.ravel())
 
 

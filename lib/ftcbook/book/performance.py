@@ -78,8 +78,8 @@ BENCHMARKS = {
 FORMATS: dict[str, dict[str, str]] = {
     "dynamics": {"ours (ns/state)": ".1f", "peer (ns/state)": ".1f", "ours / peer": ".2f",
                  "floor (ns/state)": ".1f", "ours / floor": ".1f"},
-    "invariant sets": {"ε": ".0e", "ours (ms)": ".2f", "baseline (ms)": ".1f",
-                       "baseline / ours": ".0f"},
+    "invariant sets": {"ε": ".0e", "ours (ms)": ".2f", "outward (ms)": ".2f",
+                       "baseline (ms)": ".1f", "baseline / ours": ".0f"},
     "invariant sets by dimension": {"ours (ms)": ".3f", "floor (ms)": ".3f",
                                     "ours / floor": ".1f", "floor GFLOP/s": ".2f"},
     "governor": {"median ms": ".1f", "p95 ms": ".1f", "max ms": ".0f", "median / dual's": ".2f"},

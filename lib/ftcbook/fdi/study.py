@@ -146,9 +146,11 @@ def switch_rows(runs: Mapping[str, SwitchRun]) -> dict[str, dict[str, Any]]:
 
 def bench_rows(bench: Mapping[str, Any]) -> list[dict[str, Any]]:
     """Rows of the ``bench_rpi`` artifact: per sensor and ``eps``, set sizes and the times of our
-    zonotope construction and of the vertex-enumeration baseline (ms)."""
+    zonotope construction (on plain floats, like the baseline; and outward-rounded), and of the
+    vertex-enumeration baseline (ms)."""
     return [{"sensor": sensor, "ε": float(eps), "s": r["s"], "generators": r["generators"],
              "vertices": r["vertices_baseline"], "ours (ms)": 1e3 * r["seconds_ours"],
+             "outward (ms)": 1e3 * r["seconds_outward"],
              "baseline (ms)": 1e3 * r["seconds_baseline"],
              "baseline / ours": r["ratio_baseline_over_ours"]}
             for sensor, entry in bench["sensors"].items()

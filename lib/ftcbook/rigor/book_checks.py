@@ -26,6 +26,7 @@ from ftcbook.rigor.polytope import ExactPolytope
 from ftcbook.rigor.separation import prove_disjoint
 from ftcbook.rigor.stability import prove_schur_stable
 from ftcbook.rigor.verdict import Verdict, all_of, float_up
+from ftcbook.sets.invariance import mrpi_outer, verify_rpi
 from ftcbook.sets.zonotope import Zonotope
 
 
@@ -72,6 +73,18 @@ class EstimationProof:
         """``eps_exact / printed - 1`` (exact, then rounded): how far the best provable ``eps``
         lies above the ``printed`` one, relative (negative when the printed one holds)."""
         return float(self.eps.witness["eps_exact"] / fmpq(*float(printed).as_integer_ratio()) - 1)
+
+
+def plain_float_sets(design: FDIDesign, eps: float) -> list[tuple[float, Verdict]]:
+    """Each ``S~^i`` again by Algorithm 1 on the floats as they come (``outward=False``, at the
+    design's ``eps``): its float margin (:func:`~ftcbook.sets.invariance.verify_rpi`) and the exact
+    verdict on it as computed, for comparison with the outward-rounded sets of the design."""
+    out = []
+    for i in range(design.n_sensors):
+        F, Bd, D = error_system(design, i)
+        plain = mrpi_outer(F, D, eps, B=Bd, outward=False).Omega
+        out.append((verify_rpi(F, D, plain, B=Bd), prove_rpi(F, D, plain, B=Bd)))
+    return out
 
 
 def prove_estimation_set(design: FDIDesign, i: int) -> EstimationProof:

@@ -36,7 +36,7 @@ from ftcbook.rigor.rationals import Dyadic, dyadic, rationals
 from ftcbook.rigor.verdict import Verdict, exact_fraction, timed
 from ftcbook.rigor.zonotopes import ExactZonotope, abs_sums, facet_normals
 from ftcbook.sets.invariance import AUX_ALPHA, MRPIOuter
-from ftcbook.sets.zonotope import PARALLEL_TOL, Zonotope
+from ftcbook.sets.zonotope import Zonotope, direction_keys, unit_signed_columns
 
 MAX_SX = 10_000
 """Largest ``s_x`` the exact search of step 1 tries."""
@@ -68,12 +68,8 @@ def _alpha(N: NDArray[np.object_], As: Dyadic, G: Dyadic) -> fmpq:
 
 
 def _directions(G: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Unit columns of ``G``, signed so that the first entry above ``1e-6`` is positive, rounded
-    to ``PARALLEL_TOL``: the keys by which :meth:`Zonotope.reduce_parallel` groups generators."""
-    U = G / np.linalg.norm(G, axis=0)
-    first = np.argmax(np.abs(U) > 1e-6, axis=0)
-    U = U * np.sign(U[first, np.arange(U.shape[1])])
-    return np.round(U.T, max(0, int(-np.floor(np.log10(PARALLEL_TOL)))))
+    """The keys by which :meth:`Zonotope.reduce_parallel` groups the columns of ``G``."""
+    return direction_keys(unit_signed_columns(G, np.sqrt(np.einsum("ij,ij->j", G, G))))
 
 
 def _delta(columns: list[list[fmpq]], M: NDArray[np.float64]) -> list[fmpq]:

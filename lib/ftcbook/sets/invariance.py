@@ -42,6 +42,7 @@ Drake (``pydrake.geometry.optimization``) has no affine image or support functio
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -51,6 +52,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftcbook.book.checks import finite_array, instance, integer
+from ftcbook.sets.outward import OutwardBounds, U, gamma
 from ftcbook.sets.zonotope import MAX_FACET_SUBSETS, Zonotope
 
 MAX_S = 100_000
@@ -80,6 +82,10 @@ class MRPIOuter:
     method : str
         ``'rkkm2005'`` (``Omega = (1-alpha)^{-1} F_s``, full-dimensional ``W``),
         ``'rkkm2005+tail'`` (``Omega = F_s (+) A^s X``) or ``'point'`` (``W`` is a point).
+    outward : bool
+        Whether ``alpha`` and ``eps`` carry the rounding bounds of
+        :mod:`ftcbook.sets.outward`, so that the float ``Omega`` itself is RPI and within
+        ``eps`` (``'rkkm2005'`` with a parallelotope ``B W``).
     """
 
     Omega: Zonotope
@@ -88,6 +94,7 @@ class MRPIOuter:
     eps: float
     seconds: float
     method: str
+    outward: bool = False
 
 
 def spectral_radius(A: ArrayLike) -> float:
@@ -98,8 +105,9 @@ def spectral_radius(A: ArrayLike) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(A))))
 
 
-def _system(A: ArrayLike, W: Zonotope, B: ArrayLike | None) -> tuple[NDArray, Zonotope]:
-    """Validate ``A`` (square, finite, Schur stable) and return ``(A, B W)`` in state space."""
+def _system(A: ArrayLike, W: Zonotope,
+            B: ArrayLike | None) -> tuple[NDArray, Zonotope, float]:
+    """Validate ``A`` (square, finite, Schur stable) and return ``(A, B W, rho(A))``."""
     A = np.asarray(A, dtype=float)
     if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
         raise ValueError(f"A must be a non-empty square matrix; got shape {A.shape}")
@@ -117,12 +125,14 @@ def _system(A: ArrayLike, W: Zonotope, B: ArrayLike | None) -> tuple[NDArray, Zo
         if B.ndim != 2 or B.shape != (n, W.dim):
             raise ValueError(f"B must have shape ({n}, {W.dim}) to map W into the state space; "
                              f"got {B.shape}")
-        Wx = W.linear_map(B)
-    rho = spectral_radius(A)
+        if not np.isfinite(B).all():
+            raise ValueError("B must be finite; it holds NaN or infinity")
+        Wx = Zonotope._trusted(B @ W.center, B @ W.generators)
+    rho = float(np.abs(np.linalg.eigvals(A)).max())
     if not rho < 1:
         raise ValueError(f"A is not Schur stable: spectral radius {rho:.6g} >= 1 (no bounded "
                          f"RPI set exists)")
-    return A, Wx
+    return A, Wx, rho
 
 
 def _facets(G: NDArray) -> tuple[NDArray, NDArray] | None:
@@ -145,22 +155,33 @@ def _facets(G: NDArray) -> tuple[NDArray, NDArray] | None:
     return Zonotope(np.zeros(n), G).halfspaces()
 
 
+def _first_batch(rho: float, shrink: float) -> int:
+    """Blocks in the first test of :func:`_search`: a power of two above ``1.25 s*``, where
+    ``rho^{s*} = shrink`` is the decay the test waits for (were ``A`` normal), and at least 64.
+    Only the cost depends on it: every ``s`` is tested in order, whatever the batches."""
+    if not (0 < shrink < 1 and 0 < rho < 1):
+        return 64
+    guess = min(1.25 * math.log(shrink) / math.log(rho), 1e6)
+    return max(64, 1 << math.ceil(math.log2(guess + 1)))
+
+
 def _search(A: NDArray, G: NDArray, test: Callable[[NDArray, int], NDArray], max_s: int,
-            what: str) -> tuple[int, NDArray]:
+            what: str, first: int = 64) -> tuple[int, NDArray]:
     """Smallest ``s <= max_s`` that passes ``test``, with the blocks ``[G, AG, ..., A^s G]``.
 
     The blocks sit side by side in one ``(n, (s+1) m)`` matrix (the generators of ``F_{s+1}``)
     and double in number by one matrix product per doubling; ``test(new, first)`` sees only the
     blocks not tested before (``A^i G`` for ``i = first, first + 1, ...``, as an ``(n, k, m)``
-    view) and returns a boolean per block. Testing starts at 64 blocks, so small ``s`` cost one
-    test.
+    view) and returns a boolean per block. The first test sees ``first`` blocks (64, or as
+    :func:`_first_batch` predicts), each later one as many as all before it; the blocks are the
+    same whatever the batches (one doubling sequence).
     """
     n, m = G.shape
     F = G
     AK = A
     done = 0
     while True:
-        while F.shape[1] < min(2 * max(done, 32), max_s + 1) * m:
+        while F.shape[1] < min(max(2 * done, first), max_s + 1) * m:
             F = np.concatenate([F, AK @ F], axis=1)
             AK = AK @ AK
         new = F[:, done * m:(max_s + 1) * m]
@@ -175,16 +196,18 @@ def _search(A: NDArray, G: NDArray, test: Callable[[NDArray, int], NDArray], max
 
 
 def _rkkm(A: NDArray, G: NDArray, facets: tuple[NDArray, NDArray],
-          stop: Callable[[NDArray, NDArray], NDArray],
-          max_s: int) -> tuple[int, float, float, NDArray]:
+          stop: Callable[[NDArray, NDArray, NDArray], NDArray], max_s: int, first: int,
+          outward: OutwardBounds | None = None) -> tuple[int, float, float, float, NDArray]:
     """Algorithm 1's search, by support functions of ``A^i W`` alone (``W = G B_inf``).
 
-    Returns ``s``, ``alpha``, ``M(s)`` and the generators ``[G, ..., A^s G]`` at the first
-    ``s >= 1`` with ``alpha < 1`` and ``stop(alpha, M)``. Here ``alpha = alpha_o(s)``, the
+    Returns ``s``, ``alpha``, ``M(s)``, ``e`` and the generators ``[G, ..., A^s G]`` at the
+    first ``s >= 1`` with ``alpha < 1`` and ``stop(alpha, M, e)``. Here ``alpha = alpha_o(s)``, the
     smallest ``alpha`` with ``A^s W subset alpha W``, is exact on the facets ``H x <= h`` of
     ``W``: ``alpha_o(s) = max_a h_{A^s W}(a) / h_W(a)`` with ``h_{A^s W}(a) = ||(A^s G)^T a||_1``;
     and ``M(s) = max_j h_{F_s}(+-e_j) = max_j sum_{i<s} ||e_j^T A^i G||_1``, as in RKKM05's
     Algorithm 1. Both come from one product with ``[H / h; I]``; nothing else is formed.
+    With ``outward``, ``alpha`` and ``M`` are raised by its rounding bounds and ``e`` is the
+    float set's displacement (:meth:`OutwardBounds.adjust`); without, ``e = 0``.
     """
     H, h = facets
     n = A.shape[0]
@@ -198,19 +221,22 @@ def _rkkm(A: NDArray, G: NDArray, facets: tuple[NDArray, NDArray],
         cum = np.cumsum(supp[-n:], axis=1)
         cum += state["row"]  # sum_{i <= first + j}
         M = np.concatenate([state["row"], cum[:, :-1]], axis=1).max(axis=0)  # M(first + j)
-        ok = (alpha < 1) & stop(alpha, M)
+        e = np.zeros(k)
+        if outward is not None:
+            alpha, M, e = outward.adjust(new, first, alpha, M)
+        ok = (alpha < 1) & stop(alpha, M, e)
         if first == 0:
             ok[0] = False
-        state.update(row=cum[:, -1:], alpha=alpha, M=M, first=first)
+        state.update(row=cum[:, -1:], alpha=alpha, M=M, e=e, first=first)
         return ok
 
-    s, F = _search(A, G, test, max_s, "the stopping test of Algorithm 1")
+    s, F = _search(A, G, test, max_s, "the stopping test of Algorithm 1", first)
     j = s - state["first"]
-    return s, float(state["alpha"][j]), float(state["M"][j]), F
+    return s, float(state["alpha"][j]), float(state["M"][j]), float(state["e"][j]), F
 
 
 def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None,
-               max_s: int = MAX_S) -> MRPIOuter:
+               max_s: int = MAX_S, outward: bool = True) -> MRPIOuter:
     """RPI outer ``eps``-approximation of the minimal RPI set of ``x+ = A x + B d``, ``d in W``.
 
     Algorithm 1 of Rakovic, Kerrigan, Kouramas & Mayne (2005) on zonotopes (see the module
@@ -230,6 +256,16 @@ def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None
         Disturbance matrix (``Psi``): the disturbance is ``B d`` with ``d in W``.
     max_s : int
         Give up (``ValueError``) beyond this many terms; an integer ``>= 1``.
+    outward : bool
+        When ``B W`` is a parallelotope (method ``'rkkm2005'``): raise ``alpha`` and the
+        certified ``eps`` by bounds on every rounding of the search
+        (:class:`~ftcbook.sets.outward.OutwardBounds`; on the book's sets ``alpha`` rises by
+        1e-12 to 6e-12 and ``eps`` by a relative 5e-10 to 5e-9), so that the float ``Omega``
+        is RPI and within ``eps`` as computed, not only the exact set it approximates. Its
+        generators are merged only if no two of them are parallel (a merge of nearly parallel
+        generators moves the set; a pass that merges nothing only re-normalises them).
+        ``False``: Algorithm 1 on the floats as they come, the generators merged. Ignored for
+        other ``W`` (see :attr:`MRPIOuter.outward`).
 
     Returns
     -------
@@ -248,7 +284,7 @@ def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None
     if not (np.isfinite(eps) and eps > 0):
         raise ValueError(f"eps must be a finite number > 0; got {eps}")
     max_s = integer(max_s, "max_s", 1)
-    A, Wx = _system(A, W, B)
+    A, Wx, rho = _system(A, W, B)
     n = A.shape[0]
     offset = np.linalg.solve(np.eye(n) - A, Wx.center)
     G = Wx.generators
@@ -257,17 +293,34 @@ def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None
     if G.shape[1] == 0:
         return MRPIOuter(Zonotope(offset, np.zeros((n, 0))), 0, 0.0, 0.0,
                          time.perf_counter() - t0, "point")
+    r = float(np.abs(G).sum(axis=1).max())
     facets = _facets(G)
     if facets is not None:
-        s, alpha, M, F = _rkkm(A, G, facets, lambda a, M: a * M <= eps * (1 - a), max_s)
+        bounds = None
+        if outward and G.shape[1] == n:     # a parallelotope: the facets are G^{-1}
+            bounds = OutwardBounds(A, G, facets[0], _centre_residual(A, offset, Wx.center))
+        # F_inf is about r / (1 - rho) wide: the test waits for alpha ~ rho^s below eps over that
+        s, alpha, M, e, F = _rkkm(A, G, facets, lambda a, M, e: a * M + e <= eps * (1 - a),
+                                  max_s, _first_batch(rho, eps * (1 - rho) / r), bounds)
         Fs = Zonotope._trusted(offset, F[:, :s * G.shape[1]] / (1 - alpha))
-        return MRPIOuter(Fs.reduce_parallel(), s, alpha, alpha / (1 - alpha) * M,
-                         time.perf_counter() - t0, "rkkm2005")
-    # Not full-dimensional: Omega = F_s (+) A^s X with X RPI for the enlarged W (+) r B_inf.
-    r = float(np.abs(G).sum(axis=1).max())
+        merged = Fs.reduce_parallel()
+        # outward: only a merge-free pass (it re-normalises and sorts, within the bounds' 3n u)
+        if bounds is None or merged.n_generators == Fs.n_generators:
+            Fs = merged
+        return MRPIOuter(Fs, s, alpha, (alpha * M + e) / (1 - alpha),
+                         time.perf_counter() - t0, "rkkm2005", bounds is not None)
+    return _tail_outer(A, G, r, rho, offset, eps, max_s, t0)
+
+
+def _tail_outer(A: NDArray, G: NDArray, r: float, rho: float, offset: NDArray, eps: float,
+                max_s: int, t0: float) -> MRPIOuter:
+    """The method ``'rkkm2005+tail'`` of :func:`mrpi_outer`, for a ``W = G B_inf`` that is not
+    full-dimensional: ``Omega = F_s (+) A^s X`` with ``X`` RPI for the enlarged ``W (+) r
+    B_inf`` (module docstring), ``s`` the smallest with ``A^s X subset B_inf(eps)``."""
+    n = A.shape[0]
     GW = np.hstack([G, r * np.eye(n)])
-    sx, ax, _, FX = _rkkm(A, GW, Zonotope(np.zeros(n), GW).halfspaces(),
-                          lambda a, M: a <= AUX_ALPHA, max_s)
+    sx, ax, _, _, FX = _rkkm(A, GW, Zonotope(np.zeros(n), GW).halfspaces(),
+                             lambda a, M, e: a <= AUX_ALPHA, max_s, _first_batch(rho, AUX_ALPHA))
     GX = FX[:, :sx * GW.shape[1]] / (1 - ax)
     tails: dict[int, float] = {}
 
@@ -276,11 +329,23 @@ def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None
         tails.update(enumerate(tail, start=first))
         return tail <= eps
 
-    s, Pw = _search(A, np.eye(n), small_tail, max_s, "A^s X subset B_inf(eps)")
+    s, Pw = _search(A, np.eye(n), small_tail, max_s, "A^s X subset B_inf(eps)",
+                    _first_batch(rho, eps / float(np.abs(GX).sum(axis=1).max())))
     Pw = Pw.reshape(n, s + 1, n)  # Pw[:, i] = A^i
     gens = [(Pw[:, :s] @ G).reshape(n, -1), Pw[:, s] @ GX]
     Omega = Zonotope(offset, np.hstack(gens)).reduce_parallel()
     return MRPIOuter(Omega, s, ax, tails[s], time.perf_counter() - t0, "rkkm2005+tail")
+
+
+def _centre_residual(A: NDArray, offset: NDArray, c: NDArray) -> NDArray | None:
+    """A bound of ``|(I - A) offset - c|`` (the float centre's residual, its own evaluation's
+    rounding included), or ``None`` for a centred disturbance (then ``offset`` is exactly 0)."""
+    if not c.any():
+        return None
+    IA = np.eye(A.shape[0]) - A
+    return (np.abs(IA @ offset - c) * (1 + 2 * U)
+            + 2 * gamma(A.shape[0] + 2) * (np.abs(IA) @ np.abs(offset) + np.abs(c)))
+
 
 
 def verify_rpi(A: ArrayLike, W: Zonotope, Omega: Zonotope, B: ArrayLike | None = None,
@@ -359,7 +424,7 @@ def homothetic_rpi(A: ArrayLike, W: Zonotope, P: Zonotope,
         If ``P`` is not full-dimensional, or not contractive for ``A`` (some facet with
         ``h_{A P0}(a) >= h_P0(a)`` where ``h_W0(a) > 0``), or on ill-shaped inputs.
     """
-    A, Wx = _system(A, W, B)
+    A, Wx, _ = _system(A, W, B)
     if not isinstance(P, Zonotope) or P.dim != A.shape[0]:
         raise ValueError(f"P must be a Zonotope of dimension {A.shape[0]}")
     n = A.shape[0]

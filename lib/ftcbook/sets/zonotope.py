@@ -19,6 +19,7 @@ does have (``HPolyhedron.PointInSet``, ``Intersection``, ``ChebyshevCenter``, us
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from itertools import combinations, islice
 from math import comb
@@ -29,6 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 
 from ftcbook.book.checks import as_batch, integer, positive
+from ftcbook.sets.directions import PARALLEL_TOL, direction_keys, group_rows, unit_signed_columns
 
 if TYPE_CHECKING:  # pragma: no cover
     from pydrake.geometry.optimization import HPolyhedron
@@ -39,8 +41,6 @@ MAX_FACET_SUBSETS = 2_000_000
 facets; beyond this limit, reduce the order or use :meth:`Zonotope.contains` with ``method='lp'``).
 """
 _CHUNK = 50_000
-PARALLEL_TOL = 1e-10
-"""Relative tolerance below which two generators count as parallel, or one as zero."""
 
 
 def _finite(a: NDArray, name: str) -> None:
@@ -55,23 +55,6 @@ def _matrix(M: ArrayLike, cols: int, name: str) -> NDArray[np.float64]:
                          f"got shape {M.shape}")
     _finite(M, name)
     return M
-
-
-def _group_rows(X: NDArray) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    """Groups of equal rows of ``X``, as ``np.unique(X, axis=0, return_index=True,
-    return_inverse=True)`` gives them (groups in lexicographic order, each represented by its
-    first row), by one stable ``lexsort``: ``np.unique`` with ``axis`` goes through a structured
-    view that costs ~4x more on the few hundred rows of an mRPI set. Returns ``(first, label)``."""
-    if X.shape[0] == 0:
-        return np.zeros(0, np.intp), np.zeros(0, np.intp)
-    order = np.lexsort(X.T[::-1])
-    S = X[order]
-    new = np.empty(S.shape[0], bool)
-    new[0] = True
-    np.logical_or.reduce(S[1:] != S[:-1], axis=1, out=new[1:])
-    label = np.empty(S.shape[0], np.intp)
-    label[order] = np.cumsum(new) - 1
-    return order[new], label
 
 
 def _normals(sub: NDArray) -> NDArray:
@@ -314,7 +297,8 @@ class Zonotope:
         to ``~tol`` (e.g. ``A^i g`` for large ``i``, all aligned with the dominant eigenvector)
         are merged too, which moves the boundary by at most ``~tol`` times their length.
         """
-        if not (np.isfinite(tol) and tol > 0):
+        tol = float(tol)
+        if not (math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be > 0 and finite; got {tol}")
         G = self._G
         if G.shape[1] == 0:
@@ -326,12 +310,10 @@ class Zonotope:
             G, norms = G[:, keep], norms[keep]
         if G.shape[1] == 0:
             return Zonotope(self._c, np.zeros((self.dim, 0)))
-        U = G / norms
-        first = np.argmax(np.abs(U) > 1e-6, axis=0)
-        sign = np.sign(U[first, np.arange(U.shape[1])])
-        U = U * sign
-        decimals = max(0, int(-np.floor(np.log10(tol))))
-        first_of, label = _group_rows(np.round(U.T, decimals))
+        U = unit_signed_columns(G, norms)
+        first_of, label = group_rows(direction_keys(U, tol))
+        if label is None:       # nothing to merge: groups of one, in sorted order
+            return Zonotope._trusted(self._c, U[:, first_of] * norms[first_of])
         length = np.bincount(label, weights=norms)
         # Representative direction: the first member of each group (exact when truly parallel).
         return Zonotope._trusted(self._c, U[:, first_of] * length)
@@ -389,7 +371,7 @@ class Zonotope:
         N = np.vstack(list(Z.facet_normal_chunks(max_subsets)))
         first = np.argmax(np.abs(N) > 1e-6, axis=1)
         N = N * np.sign(N[np.arange(N.shape[0]), first])[:, None]
-        uniq, _ = _group_rows(np.round(N, 10))
+        uniq, _ = group_rows(np.round(N, 10))
         N = N[np.sort(uniq)]
         H = np.vstack([N, -N])
         return H, Z.support(H)

@@ -1,0 +1,89 @@
+"""Outward rounding of Algorithm 1 (ftcbook.sets.outward): the float sets that mrpi_outer returns
+are RPI as computed, proved in exact rationals (ftcbook.rigor), where the plain float sets of the
+same construction can be refuted; and the price is a change of alpha and eps near rounding."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ftcbook.rigor.invariance import prove_mrpi_eps, prove_rpi
+from ftcbook.sets.invariance import mrpi_outer, spectral_radius, verify_rpi
+from ftcbook.sets.outward import OutwardBounds, gamma
+from ftcbook.sets.zonotope import Zonotope
+
+
+@pytest.fixture(scope="module")
+def book_systems():
+    """The three estimation-error systems ``(A - L^i C^i, [-L^i, E], box)`` of the paper's
+    design (chapter 1), as the rigorous checks take them."""
+    from ftcbook.fdi.design import paper_design
+    from ftcbook.rigor.book_checks import error_system
+
+    design = paper_design(eps=1e-3)
+    return [error_system(design, i) for i in range(3)]
+
+
+@pytest.mark.parametrize("i", range(3))
+def test_book_sets_are_rpi_as_computed_and_their_eps_holds(book_systems, i):
+    A, B, W_BOOK = book_systems[i]
+    plain = mrpi_outer(A, W_BOOK, 1e-3, B=B, outward=False)
+    res = mrpi_outer(A, W_BOOK, 1e-3, B=B)
+    assert res.outward and not plain.outward and res.s == plain.s
+    rpi = prove_rpi(A, W_BOOK, res.Omega, B=B)
+    assert rpi.proved and float(rpi.margin) > 1e-15      # a margin above rounding
+    eps = prove_mrpi_eps(A, W_BOOK, res.s, res.eps, alpha=res.alpha, B=B)
+    assert eps.proved and res.eps <= 1e-3
+    # the price: alpha rises by less than 1e-11, eps by less than a relative 1e-8
+    assert 0 < res.alpha - plain.alpha < 1e-11
+    assert 0 < res.eps - plain.eps < 1e-8 * plain.eps
+
+
+def test_a_plain_float_set_can_be_refuted_where_the_outward_one_is_proved(book_systems):
+    # Sensor 1's plain set has the float margin -4.9e-17: rounding, refuted exactly.
+    A, B, W_BOOK = book_systems[0]
+    plain = mrpi_outer(A, W_BOOK, 1e-2, B=B, outward=False)
+    assert -1e-15 < verify_rpi(A, W_BOOK, plain.Omega, B=B) < 0
+    assert prove_rpi(A, W_BOOK, plain.Omega, B=B).refuted
+    assert prove_rpi(A, W_BOOK, mrpi_outer(A, W_BOOK, 1e-2, B=B).Omega, B=B).proved
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.booleans())
+def test_random_planar_systems_are_rpi_as_computed(seed, centred):
+    rng = np.random.default_rng(seed)
+    A = rng.standard_normal((2, 2))
+    A *= rng.uniform(0.3, 0.95) / spectral_radius(A)
+    G = rng.standard_normal((2, 2))
+    c = np.zeros(2) if centred else rng.standard_normal(2)
+    W = Zonotope(c, G)
+    res = mrpi_outer(A, W, 1e-3)
+    assert res.outward
+    assert prove_rpi(A, W, res.Omega).proved
+    assert prove_mrpi_eps(A, W, res.s, res.eps, alpha=res.alpha).proved
+    # the set is centred at the float fixed point of the centre
+    np.testing.assert_allclose(res.Omega.center, np.linalg.solve(np.eye(2) - A, c),
+                               rtol=0, atol=1e-12)
+
+
+def test_outward_needs_a_parallelotope_and_leaves_others_as_algorithm_1():
+    A = np.array([[0.6, 0.2], [-0.1, 0.7]])
+    W = Zonotope(np.zeros(2), [[1.0, 0.0, 0.5], [0.0, 1.0, 0.5]])   # a hexagon
+    res, plain = mrpi_outer(A, W, 1e-3), mrpi_outer(A, W, 1e-3, outward=False)
+    assert not res.outward
+    assert (res.s, res.alpha, res.eps) == (plain.s, plain.alpha, plain.eps)
+    np.testing.assert_array_equal(res.Omega.generators, plain.Omega.generators)
+
+
+def test_bounds_refuse_facets_that_do_not_invert_the_generators():
+    G = np.array([[1.0, 0.0], [0.0, 2.0]])
+    with pytest.raises(ValueError, match="D G close to I"):
+        OutwardBounds(np.eye(2) * 0.5, G, np.eye(2))        # D = I, not G^{-1}
+    b = OutwardBounds(np.eye(2) * 0.5, G, np.linalg.inv(G))
+    assert 1 <= b.mu < 1 + 1e-14 and b.rW == pytest.approx(2.0, rel=1e-15)
+
+
+def test_gamma_is_higham_lemma_3_1():
+    u = np.finfo(float).eps / 2
+    assert gamma(3) == 3 * u / (1 - 3 * u)
+    assert gamma(10**6) == pytest.approx(1e6 * 2**-53, rel=1e-9)
