@@ -256,9 +256,9 @@ claims.add("RPI sets S~^i and S^τ_z (Raković–Fiacchini)", "Sec. 2.3, Fig. 2"
            f"force, homothety ≤ {max(homo):.4f}", "holds",
            evidence=min_margin > -1e-9 and eps_ok and all(inside)
            and all(g <= 1 + 1e-9 for g in homo),
-           proved=f"{3 - len(refuted)} of 3 S~^i proved as computed (outward rounding), "
-           f"all after scaling by ≤ {max(pr.gamma for pr in proofs):.12g}; their ε proved "
-           f"(below); the "
+           proved=f"{3 - len(refuted)} of 3 S~^i proved as computed (outward rounding)"
+           + (f", all after scaling by ≤ {max(pr.gamma for pr in proofs):.12g}" if refuted
+              else "") + "; their ε proved (below); the "
            f"4-D S^τ_z by its construction (invariant, ε {tail_eps:.3e}), the float set "
            f"within {tail_delta:.0e} of it")
 above = {i: proofs[i].eps_excess(design.estimation[i].eps) for i in eps_bad}
