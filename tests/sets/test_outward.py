@@ -2,6 +2,8 @@
 are RPI as computed, proved in exact rationals (ftcbook.rigor), where the plain float sets of the
 same construction can be refuted; and the price is a change of alpha and eps near rounding."""
 
+from fractions import Fraction
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -83,7 +85,11 @@ def test_bounds_refuse_facets_that_do_not_invert_the_generators():
     assert 1 <= b.mu < 1 + 1e-14 and b.rW == pytest.approx(2.0, rel=1e-15)
 
 
-def test_gamma_is_higham_lemma_3_1():
-    u = np.finfo(float).eps / 2
-    assert gamma(3) == 3 * u / (1 - 3 * u)
-    assert gamma(10**6) == pytest.approx(1e6 * 2**-53, rel=1e-9)
+def test_gamma_bounds_k_roundings_as_higham_lemma_3_1():
+    # |prod (1 + d_i)^{+-1} - 1| <= gamma_k for |d_i| <= u = 2^-53, checked in exact rationals at
+    # the extremes (1 + u)^k - 1 and 1 - (1 - u)^k; and gamma_k is within a few ulps of k u.
+    u = Fraction(1, 2**53)
+    for k in (1, 3, 40, 1000):
+        g = Fraction(gamma(k))
+        assert g >= (1 + u) ** k - 1 and g >= 1 - (1 - u) ** k
+        assert abs(g - k * u / (1 - k * u)) <= 4 * u * g
