@@ -268,21 +268,31 @@ print("refuted as computed:", [f"S~^{i + 1}" for i in refuted], "; printed ε re
 # %% [markdown]
 # What the outward rounding buys: the same three sets built by Algorithm 1 on the floats as they
 # come (same $s$, $\alpha$ short by a few $10^{-12}$), their float margins, and the exact verdict
-# on each, beside the exact margin of the set the chapter uses.
+# on each, beside the exact margin of the set the chapter uses. The plain sets are built twice,
+# by the two searches of `mrpi_outer`: the numpy reference, which forms the blocks $A^iG$ by
+# doubling, and the compiled one, which forms them one product after another. The two differ
+# only in the last bits of the blocks.
 
 # %%
-plain = book_checks.plain_float_sets(design, 1e-3)
-show_table([[f"S~^{i + 1}", m, v.status, proofs[i].rpi.bounds[0], proofs[i].rpi.status]
-            for i, (m, v) in enumerate(plain)], ["set", "plain float margin", "plain, exact",
-           "outward, exact margin", "outward, exact"], fmt={"plain float margin": "+.1e",
-           "outward, exact margin": "+.1e"})
-plain_refuted = sum(v.refuted for _, v in plain)
+plain = {r: book_checks.plain_float_sets(design, 1e-3, route=r) for r in ("numpy", "compiled")}
+show_table([[f"S~^{i + 1}", *(x for r in plain for x in (plain[r][i][0], plain[r][i][1].status)),
+             proofs[i].rpi.bounds[0], proofs[i].rpi.status] for i in range(3)],
+           ["set", "numpy: float margin", "numpy: exact", "compiled: float margin",
+            "compiled: exact", "outward, exact margin", "outward, exact"],
+           fmt={"numpy: float margin": "+.1e", "compiled: float margin": "+.1e",
+                "outward, exact margin": "+.1e"})
+plain_refuted = {r: sum(v.refuted for _, v in plain[r]) for r in plain}
+print("verdicts of the two plain searches differ on:", [f"S~^{i + 1}" for i in range(3)
+      if plain["numpy"][i][1].status != plain["compiled"][i][1].status] or "none")
 assert not refuted and all(pr.rpi.bounds[0] > 1e-15 for pr in proofs)
 
 # %% [markdown]
 # On the plain floats the margins are $\pm10^{-17}$ and their sign decides nothing: a negative
 # float margin can be proved exactly and a refuted set can look invariant (the table: the plain
-# sets' float and exact verdicts disagree where the margin is pure rounding). Outward rounding
+# sets' float and exact verdicts disagree where the margin is pure rounding). Whether a plain set
+# survives is luck of rounding: where the two searches' verdicts differ (printed above the
+# table), one construction, its products taken in another order, is both refuted and proved.
+# Outward rounding
 # removes the question at its source, at a price of a few $10^{-12}$ on $\alpha$: every
 # $\tilde S^i$ is proved invariant as computed, with an exact margin above $10^{-15}$, so no
 # set needs inflating and the separation proofs of Sec. 4 use the sets as they are ($\gamma=1$).
@@ -294,7 +304,9 @@ assert not refuted and all(pr.rpi.bounds[0] > 1e-15 for pr in proofs)
 worst = min(proofs, key=lambda pr: pr.rpi.bounds[0]).rpi
 claims.target("rigorous re-check: every S~^i RPI (exact rationals)", "issue 19",
               f"{3 - len(refuted)} of 3 proved as computed (outward rounding; on plain floats "
-              f"{plain_refuted} of 3 refuted); worst margin {worst.bounds[0]:+.2e} "
+              f"{plain_refuted['numpy']} of 3 refuted by the numpy search, "
+              f"{plain_refuted['compiled']} by the compiled one); worst margin "
+              f"{worst.bounds[0]:+.2e} "
               f"({worst.status})", "met after inflation" if refuted else "met",
               evidence=all(pr.rpi.proved or pr.inflated.proved for pr in proofs))
 claims.target("rigorous re-check: certified ε of each S~^i", "issue 19",
@@ -571,15 +583,24 @@ plt.show()
 # Minkowski sums of vertex sets, each pruned by a convex hull), given the same $s$ and $\alpha$
 # so that both compute the same set — their support functions agree in 64 directions. Like the
 # baseline, ours runs on the floats as they come; the outward-rounded sets the chapter uses
-# cost the column beside it.
+# cost the column beside it. Ours searches for $s$ and $\alpha$ in one compiled loop where a C
+# compiler is found (the numpy search, the reference, is timed beside it). Each method is timed
+# warm (a second call right after the first, as in a loop) and cold (the first call, after the
+# baseline's hull computations have taken over the caches); the ratio is of warm times, the
+# cold ratio beside it.
 
 # %%
 bench = read_json("data/fdi/bench_rpi.json", "bench")
 rows = study.bench_rows(bench)
-show_table(rows, fmt={"ε": ".0e", "ours (ms)": ".2f", "outward (ms)": ".2f",
-                      "baseline (ms)": ".1f", "baseline / ours": ".0f"})
+show_table([{k: r[k] for k in ("sensor", "ε", "s", "generators", "ours (ms)", "ours, cold (ms)",
+                               "numpy route (ms)", "outward (ms)", "baseline (ms)",
+                               "baseline / ours", "baseline / ours, cold")} for r in rows],
+           fmt={"ε": ".0e", "ours (ms)": ".3f", "ours, cold (ms)": ".3f",
+                "numpy route (ms)": ".3f", "outward (ms)": ".3f", "baseline (ms)": ".1f",
+                "baseline / ours": ".0f", "baseline / ours, cold": ".0f"})
 ratios = [r["baseline / ours"] for r in rows]
-print(f"best of {bench['repeats']} runs on {bench['machine']['cpu_count']} cores")
+print(f"best of {bench['repeats']} runs on {bench['machine']['cpu_count']} cores, search route: "
+      f"{bench['route']}")
 met = min(ratios) >= 10
 claims.target("zonotope mRPI at least 10x faster than vertex enumeration", "the book (Sec. 6)",
               f"{min(ratios):.0f}x to {max(ratios):.0f}x (measured), the same sets",

@@ -97,7 +97,11 @@ assert all(r["ours / peer"] is None or r["ours / peer"] > 0 for r in dynamics)
 # estimation error: our zonotope implementation (support functions, no vertex enumeration)
 # against the same algorithm on vertices, at three accuracies ε, both on the floats as they
 # come (the outward-rounded default, which makes our set invariant as computed, is timed
-# beside). The speed-up is the other way round from the table above: the *baseline's* time
+# beside). Ours searches for $s$ and $\alpha$ in one compiled C loop
+# (`ftcbook.sets.compiled_search`; the numpy search, the reference, is its own column). Every
+# method is timed warm, as the second of two calls back to back, and cold, as the first call
+# right after the other methods' turns; the ratio is of the warm times, with the cold one
+# beside it. The speed-up is the other way round from the table above: the *baseline's* time
 # divided by ours, so larger is better for us.
 # A smaller ε takes more terms of the Minkowski sum, hence more generators for us and more
 # vertices to sum and prune for the baseline.
@@ -108,8 +112,11 @@ sets = perf.invariant_set_rows(rpi)
 show_table(sets, fmt=perf.FORMATS["invariant sets"])
 speedups = [r["baseline / ours"] for r in sets]
 assert min(speedups) == rpi["ratio_min"] and max(speedups) == rpi["ratio_max"]
-print(f"baseline / ours from {min(speedups):.0f}x to {max(speedups):.0f}x; the target of "
-      f"100x at every ε is {'met' if min(speedups) >= 100 else 'not met'}")
+cold = [r["baseline / ours, cold"] for r in sets]
+print(f"baseline / ours from {min(speedups):.0f}x to {max(speedups):.0f}x warm (cold: "
+      f"{min(cold):.0f}x to {max(cold):.0f}x), search route {rpi['route']}; the target of 100x "
+      f"at every ε is {'met' if min(speedups) >= 100 else 'not met'}")
+assert all(r["ours (ms)"] <= r["ours, cold (ms)"] for r in sets)   # warm is never slower
 
 # %% [markdown]
 # How does it scale with the state dimension? For $n$ from 2 to 32, a random Schur $A$ (seeded,
@@ -117,16 +124,22 @@ print(f"baseline / ours from {min(speedups):.0f}x to {max(speedups):.0f}x; the t
 # and $\alpha$, the validation and the merged outer set included) against the
 # *support-function floor*: the least work any support-function method must do once $s$ is
 # known — the blocks $A^iG$, $i \le s$, by doubling, and their supports on the facet normals of
-# $W$ and the unit vectors in one pass. The floor's rate (its flop count over its time) says how
-# close that pass comes to the machine: small $n$ is all call overhead, large $n$ is matrix
-# products. The vertex baseline is out of reach beyond the plane ($F_s$ has $O(s^{n-1})$
-# vertices).
+# $W$ and the unit vectors in one pass, in numpy. The floor's rate (its flop count over its
+# time) says how close that pass comes to the machine: small $n$ is all call overhead, large
+# $n$ is matrix products. That floor binds numpy code only; the *flop floor* binds any code:
+# the same flop count at the machine's peak rate, measured in the same run as the best rate of
+# a single-threaded square matrix product (printed below the table). Ours over the
+# flop floor is what a faster implementation could still gain. The vertex baseline is out of
+# reach beyond the plane ($F_s$ has $O(s^{n-1})$ vertices).
 
 # %%
 scaling = perf.invariant_set_scaling_rows(rpi)
 show_table(scaling, fmt=perf.FORMATS["invariant sets by dimension"])
 assert all(r["n"] <= r["generators"] <= r["s"] * r["n"] for r in scaling)  # merged, full-dim.
-assert all(r["ours / floor"] >= 1 for r in scaling), "the floor is a lower bound"
+assert all(r["ours / flop floor"] >= 1 for r in scaling), "the flop floor is a lower bound"
+print(f"peak rate {rpi['scaling']['peak_gflops']:.1f} GFLOP/s ({rpi['scaling']['peak_n']}-square "
+      f"product, one thread); ours / flop floor from "
+      + ", ".join(f"{r['ours / flop floor']:.0f} (n = {r['n']})" for r in scaling))
 
 # %% [markdown]
 # ## The governor's programs (chapter 2)

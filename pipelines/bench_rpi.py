@@ -7,21 +7,26 @@ observer gains ``L^i`` (matched to the sensors by the poles they give, which mus
 
 * ours: :func:`ftcbook.sets.invariance.mrpi_outer` (Rakovic et al. 2005, Algorithm 1, on zonotopes:
   the search for ``s`` and ``alpha`` included), on the floats as they come (``outward=False``),
-  like the baseline; and beside it the default, outward-rounded (:mod:`ftcbook.sets.outward`),
-  whose extra cost is the rounding bounds;
+  like the baseline, by its default route (the compiled search of
+  :mod:`ftcbook.sets.compiled_search` where a C compiler is found); beside it the numpy route
+  (the reference search, the same ``s``) and the default, outward-rounded
+  (:mod:`ftcbook.sets.outward`), whose extra cost is the rounding bounds;
 * the baseline (the way pytope/MPT-style polytope code does it): ``F_s`` built from vertex sets by
   ``s - 1`` Minkowski sums (all pairwise vertex sums), each followed by
   ``scipy.spatial.ConvexHull`` to prune to the hull vertices, with *our* ``s`` and ``alpha`` given
   (so the baseline does strictly less work), then scaled by ``1/(1-alpha)``.
 
-Both sets are checked to agree (support functions in 64 directions, relative difference below
-1e-9) before timing.
+Each is timed warm (the second of two calls back to back) and cold (the first, right after
+the other methods' turns): see :func:`warm_and_cold_times`. Both sets are checked to agree
+(support functions in 64 directions, relative difference below 1e-9) before timing.
 
 The scaling in the state dimension: for ``n`` in {2, 4, ..., 32}, a random Schur ``A`` (seeded,
 spectral radius 0.9) and the unit box ``W``, ours against the *support-function floor*: the least
 work any support-function method must do once ``s`` is known (the blocks ``A^i G``, ``i <= s``, by
 doubling, and their supports on the facet normals of ``W`` and the unit vectors, in one pass),
-with its flop count. (The vertex baseline is out of reach beyond the plane: ``F_s`` has
+with its flop count, and the *flop floor*: that count at the machine's peak rate, measured in
+the same run as the best rate of a single-threaded 384 x 384 matrix product (no method can do
+the floor's arithmetic faster). (The vertex baseline is out of reach beyond the plane: ``F_s`` has
 ``O(s^{n-1})`` vertices.) Wall-clock times are not reproducible: the output is a timing artifact.
 
     python pipelines/bench_rpi.py --out data/fdi [--repeats 10]
@@ -38,7 +43,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import gc  # noqa: E402
 import itertools  # noqa: E402
+import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -48,6 +55,7 @@ from tqdm import tqdm  # noqa: E402
 from ftcbook.book.benchmarking import best_times, machine_info  # noqa: E402
 from ftcbook.book.manifest import library_sources, write_json, write_manifest  # noqa: E402
 from ftcbook.fdi import example as ge  # noqa: E402
+from ftcbook.sets import compiled_search  # noqa: E402
 from ftcbook.sets.invariance import mrpi_outer, spectral_radius, verify_rpi  # noqa: E402
 from ftcbook.sets.zonotope import Zonotope  # noqa: E402
 
@@ -103,8 +111,27 @@ def floor_flops(n: int, m: int, s: int, rows: int) -> int:
     return flops + 2 * rows * n * (s + 1) * m + rows * (s + 1) * m
 
 
-def scaling_case(n: int, rng: np.random.Generator, repeats: int, progress: tqdm) -> dict:
-    """Ours against the support-function floor on a random Schur ``A`` and the unit box."""
+PEAK_N = 384
+
+
+def peak_rate(repeats: int) -> float:
+    """Flops per second of a single-threaded ``PEAK_N``-square matrix product, best of
+    ``repeats``: the machine's dense arithmetic at its fastest, for the flop floor."""
+    rng = np.random.default_rng(SEED)
+    X, Y = rng.standard_normal((2, PEAK_N, PEAK_N))
+    X @ Y
+    best = np.inf
+    for _ in range(3 * repeats):
+        t0 = time.perf_counter()
+        X @ Y
+        best = min(best, time.perf_counter() - t0)
+    return 2 * PEAK_N ** 3 / best
+
+
+def scaling_case(n: int, rng: np.random.Generator, repeats: int, peak: float,
+                 progress: tqdm) -> dict:
+    """Ours (both routes) against the support-function floor on a random Schur ``A`` and the
+    unit box, and against the floor's flops at the ``peak`` rate."""
     A = rng.standard_normal((n, n))
     A *= SCALING_RHO / spectral_radius(A)
     W = Zonotope.from_box(np.ones(n))
@@ -114,13 +141,17 @@ def scaling_case(n: int, rng: np.random.Generator, repeats: int, progress: tqdm)
     if not np.isclose(h[res.s], max(res.alpha, 0.0), rtol=1e-9, atol=1e-15):
         raise RuntimeError(f"the floor's alpha {h[res.s]} differs from ours {res.alpha} (n={n})")
     times = best_times({"ours": lambda: mrpi_outer(A, W, SCALING_EPS, outward=False),
+                        "numpy": lambda: mrpi_outer(A, W, SCALING_EPS, outward=False,
+                                                    route="numpy"),
                         "floor": lambda: support_floor(A, W.generators, D, res.s)},
                        repeats, progress)
     flops = floor_flops(n, n, res.s, D.shape[0])
     return {"n": n, "s": res.s, "alpha": res.alpha, "generators": res.Omega.n_generators,
-            "seconds_ours": times["ours"], "seconds_floor": times["floor"],
+            "seconds_ours": times["ours"], "seconds_numpy": times["numpy"],
+            "seconds_floor": times["floor"],
             "ratio_ours_over_floor": times["ours"] / times["floor"], "floor_flops": flops,
-            "floor_gflops": flops / times["floor"] / 1e9}
+            "floor_gflops": flops / times["floor"] / 1e9, "seconds_flop_floor": flops / peak,
+            "ratio_ours_over_flop_floor": times["ours"] * peak / flops}
 
 
 def baseline_vertices(A: np.ndarray, Wv: np.ndarray, s: int, alpha: float) -> np.ndarray:
@@ -132,6 +163,34 @@ def baseline_vertices(A: np.ndarray, Wv: np.ndarray, s: int, alpha: float) -> np
         S = (F[:, None, :] + AW[None, :, :]).reshape(-1, F.shape[1])
         F = S[ConvexHull(S).vertices]
     return F / (1 - alpha)
+
+
+def warm_and_cold_times(fns: dict, repeats: int, progress: tqdm) -> tuple[dict, dict]:
+    """Best wall-clock time of each function, warm and cold, over ``repeats`` rounds in turn.
+
+    In each round every function runs twice back to back, after the others' turns: the first
+    run's time is the *cold* one (its caches taken over by the function before it, here the
+    baseline's tens of milliseconds of hull computations) and the second the *warm* one, as
+    in a loop of calls (``timeit``). Both are kept; the ratios use the warm times of every
+    method alike. Garbage collector off, as in :func:`best_times`.
+    """
+    for fn in fns.values():
+        fn()
+    warm, cold = dict.fromkeys(fns, np.inf), dict.fromkeys(fns, np.inf)
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        for _ in range(repeats):
+            for key, fn in fns.items():
+                for best in (cold, warm):
+                    t0 = time.perf_counter()
+                    fn()
+                    best[key] = min(best[key], time.perf_counter() - t0)
+            progress.update()
+    finally:
+        if enabled:
+            gc.enable()
+    return warm, cold
 
 
 def bench_case(A: np.ndarray, W: Zonotope, B: np.ndarray, eps: float, repeats: int,
@@ -156,18 +215,25 @@ def bench_case(A: np.ndarray, W: Zonotope, B: np.ndarray, eps: float, repeats: i
     margin = verify_rpi(A, W, res.Omega, B=B)
     if margin < -1e-9:
         raise RuntimeError(f"Omega is not RPI (margin {margin:.2e}) at eps={eps}")
-    times = best_times({"ours": lambda: mrpi_outer(A, W, eps, B=B, outward=False),
+    times, cold = warm_and_cold_times({"ours": lambda: mrpi_outer(A, W, eps, B=B, outward=False),
+                        "numpy": lambda: mrpi_outer(A, W, eps, B=B, outward=False,
+                                                    route="numpy"),
                         "outward": lambda: mrpi_outer(A, W, eps, B=B),
                         "baseline": lambda: baseline_vertices(A, Wv, res.s, res.alpha)},
                        repeats, progress)
+    cold = {f"seconds_{k}_cold": v for k, v in cold.items()}
     return {"s": res.s, "alpha": res.alpha, "eps_certified": res.eps, "method": res.method,
             "generators_raw": res.s * Wx.n_generators, "generators": res.Omega.n_generators,
             "vertices_ours": res.Omega.vertices_2d().shape[0], "vertices_baseline": V.shape[0],
             "support_rel_diff": rel, "rpi_margin": margin,
             "seconds_ours": times["ours"], "seconds_baseline": times["baseline"],
             "ratio_baseline_over_ours": times["baseline"] / times["ours"],
+            "seconds_numpy": times["numpy"],
+            "ratio_numpy_over_ours": times["numpy"] / times["ours"],
             "seconds_outward": times["outward"], "alpha_outward": out.alpha,
-            "eps_outward": out.eps, "rpi_margin_outward": verify_rpi(A, W, out.Omega, B=B)}
+            "eps_outward": out.eps, "rpi_margin_outward": verify_rpi(A, W, out.Omega, B=B),
+            **cold, "ratio_baseline_over_ours_cold": cold["seconds_baseline_cold"]
+            / cold["seconds_ours_cold"]}
 
 
 def main(argv: list[str] | None = None) -> Path:
@@ -193,7 +259,8 @@ def main(argv: list[str] | None = None) -> Path:
         sensors[str(i)] = {"C": C, "L": L, "poles_real": poles.real, "poles_imag": poles.imag,
                            "results": cases}
     rng = np.random.default_rng(SEED)
-    scaling = [scaling_case(n, rng, args.repeats, progress) for n in DIMENSIONS]
+    peak = peak_rate(args.repeats)
+    scaling = [scaling_case(n, rng, args.repeats, peak, progress) for n in DIMENSIONS]
     progress.close()
     ratios = [c["ratio_baseline_over_ours"] for s in sensors.values()
               for c in s["results"].values()]
@@ -206,8 +273,9 @@ def main(argv: list[str] | None = None) -> Path:
         "support_rel_tol": REL_TOL, "machine": machine_info(),
         "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"), "sensors": sensors,
         "ratio_min": min(ratios), "ratio_max": max(ratios),
+        "route": "compiled" if compiled_search.kernel() is not None else "numpy",
         "scaling": {"eps": SCALING_EPS, "spectral_radius": SCALING_RHO, "seed": SEED,
-                    "cases": scaling},
+                    "peak_gflops": peak / 1e9, "peak_n": PEAK_N, "cases": scaling},
     }
     out = write_json(args.out / "bench_rpi.json", result)
     write_manifest(args.out, "bench_rpi",
@@ -220,9 +288,11 @@ def main(argv: list[str] | None = None) -> Path:
                   f"baseline {1e3 * c['seconds_baseline']:.1f} ms, "
                   f"ratio {c['ratio_baseline_over_ours']:.0f}x")
     for c in scaling:
-        print(f"n={c['n']:2d}: s={c['s']:4d} ours {1e3 * c['seconds_ours']:.3f} ms, floor "
-              f"{1e3 * c['seconds_floor']:.3f} ms ({c['floor_gflops']:.2f} GFLOP/s), ratio "
-              f"{c['ratio_ours_over_floor']:.1f}")
+        print(f"n={c['n']:2d}: s={c['s']:4d} ours {1e3 * c['seconds_ours']:.3f} ms (numpy route "
+              f"{1e3 * c['seconds_numpy']:.3f}), floor {1e3 * c['seconds_floor']:.3f} ms "
+              f"({c['floor_gflops']:.2f} GFLOP/s), ratio {c['ratio_ours_over_floor']:.1f}; "
+              f"flop floor {1e6 * c['seconds_flop_floor']:.2f} us, ratio "
+              f"{c['ratio_ours_over_flop_floor']:.0f}")
     return out
 
 

@@ -72,7 +72,7 @@ PER_MODULE = 3
 TIMEOUT_FACTOR = 5.0
 TIMEOUT_EXTRA_S = 60.0
 BASELINE_TIMEOUT_S = 1200.0
-COPIED = ("lib", "tests", "chapters", "data", "pipelines", "build/casadi", "pyproject.toml",
+COPIED = ("lib", "tests", "chapters", "data", "pipelines", "build/c", "pyproject.toml",
           "Makefile", "README.md", "environment-requirements.txt")
 """What a worker's copy of the tree holds (the tests read chapters, data and the Makefile)."""
 STOP = "--stop-at-assertion"

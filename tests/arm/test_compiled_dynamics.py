@@ -135,17 +135,6 @@ def test_without_compiler_falls_back_to_numpy_with_one_warning(monkeypatch):
         cd.CompiledDynamics(arm)
 
 
-def test_build_is_cached_by_source_hash(tmp_path, monkeypatch):
-    monkeypatch.setenv("FTCBOOK_CASADI_CACHE", str(tmp_path))
-    cc = cd.compiler()
-    lib = cd.build("int ftc_answer(void) { return 42; }\n", cc)
-    assert lib.parent == tmp_path and lib.exists()
-    assert cd.build("int ftc_answer(void) { return 42; }\n", cc) == lib
-    assert cd.build("int ftc_answer(void) { return 43; }\n", cc) != lib
-    with pytest.raises(RuntimeError, match="failed"):
-        cd.build("this is not C", cc)
-
-
 def test_casadi_external_gives_the_same_torques():
     arm = irb120_distributed()
     f = cd.CompiledDynamics(arm).external("tau")

@@ -70,16 +70,22 @@ def test_dynamics_and_invariant_set_rows():
     assert set(perf.FORMATS["dynamics"]) <= set(rows[0])
     rpi = {"sensors": {"1": {"results": {"1e-02": {
         "s": 7, "generators": 10, "vertices_baseline": 40, "seconds_ours": 0.002,
-        "seconds_outward": 0.0025, "seconds_baseline": 0.05, "ratio_baseline_over_ours": 25.0}}}}}
+        "seconds_ours_cold": 0.004, "seconds_numpy": 0.003,
+        "seconds_outward": 0.0025, "seconds_baseline": 0.05, "ratio_baseline_over_ours": 25.0,
+        "ratio_baseline_over_ours_cold": 12.5}}}}}
     assert perf.invariant_set_rows(rpi) == [{
         "sensor": "1", "ε": 0.01, "s": 7, "generators": 10, "vertices": 40, "ours (ms)": 2.0,
-        "outward (ms)": 2.5, "baseline (ms)": 50.0, "baseline / ours": 25.0}]
+        "ours, cold (ms)": 4.0, "numpy route (ms)": 3.0, "outward (ms)": 2.5,
+        "baseline (ms)": 50.0, "baseline / ours": 25.0, "baseline / ours, cold": 12.5}]
     rpi["scaling"] = {"cases": [{"n": 4, "s": 9, "generators": 36, "seconds_ours": 3e-4,
-                                 "seconds_floor": 1e-4, "ratio_ours_over_floor": 3.0,
-                                 "floor_gflops": 0.5}]}
+                                 "seconds_numpy": 6e-4, "seconds_floor": 1e-4,
+                                 "ratio_ours_over_floor": 3.0, "floor_gflops": 0.5,
+                                 "seconds_flop_floor": 2e-6, "ratio_ours_over_flop_floor": 150}]}
     assert perf.invariant_set_scaling_rows(rpi) == [{
         "n": 4, "s": 9, "generators": 36, "ours (ms)": pytest.approx(0.3),
-        "floor (ms)": pytest.approx(0.1), "ours / floor": 3.0, "floor GFLOP/s": 0.5}]
+        "numpy route (ms)": pytest.approx(0.6), "floor (ms)": pytest.approx(0.1),
+        "ours / floor": 3.0, "floor GFLOP/s": 0.5, "flop floor (µs)": pytest.approx(2.0),
+        "ours / flop floor": 150}]
 
 
 def test_governor_rows_show_every_largest_time_in_ms():

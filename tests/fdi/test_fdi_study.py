@@ -94,7 +94,9 @@ def test_switch_run_counts_what_the_simulation_shows(design: FDIDesign) -> None:
 
 def test_bench_rows_and_agreement() -> None:
     entry = {"s": 10, "generators": 20, "vertices_baseline": 40, "seconds_ours": 0.002,
+             "seconds_ours_cold": 0.004, "seconds_numpy": 0.005,
              "seconds_outward": 0.003, "seconds_baseline": 0.05, "ratio_baseline_over_ours": 25.0,
+             "ratio_baseline_over_ours_cold": 12.0,
              "support_rel_diff": 1e-15, "rpi_margin": -1e-17}
     bench = {"sensors": {"1": {"results": {"1e-02": entry}},
                          "2": {"results": {"1e-03": dict(entry, rpi_margin=-1e-3)}}}}
@@ -104,6 +106,9 @@ def test_bench_rows_and_agreement() -> None:
     assert rows[0]["outward (ms)"] == pytest.approx(3.0)
     assert rows[0]["baseline (ms)"] == pytest.approx(50.0)
     assert rows[0]["baseline / ours"] == 25.0
+    assert rows[0]["ours, cold (ms)"] == pytest.approx(4.0)
+    assert rows[0]["numpy route (ms)"] == pytest.approx(5.0)
+    assert rows[0]["baseline / ours, cold"] == 12.0
     assert not study.bench_sets_agree(bench)
     del bench["sensors"]["2"]
     assert study.bench_sets_agree(bench)

@@ -204,8 +204,9 @@ def brute_force_search(A, W, eps):
 
 
 @FAST
-@given(SEEDS, st.sampled_from([2, 3]), st.sampled_from([1e-2, 1e-4]), st.booleans())
-def test_batched_search_agrees_with_a_one_by_one_scan(seed, n, eps, fixed_batches):
+@given(SEEDS, st.sampled_from([2, 3]), st.sampled_from([1e-2, 1e-4]), st.booleans(),
+       st.sampled_from(["numpy", "compiled"]))
+def test_batched_search_agrees_with_a_one_by_one_scan(seed, n, eps, fixed_batches, route):
     # Spectral radii up to 0.97 make s cross the batches, where the running sums M(s) are carried
     # from one batch to the next: always so with the first batch fixed at 64 blocks, and
     # wherever the predicted first batch falls short.
@@ -217,7 +218,7 @@ def test_batched_search_agrees_with_a_one_by_one_scan(seed, n, eps, fixed_batche
     try:
         if fixed_batches:
             invariance._first_batch = lambda rho, shrink: 64
-        res = mrpi_outer(A, W0, eps, outward=False)
+        res = mrpi_outer(A, W0, eps, outward=False, route=route)
     finally:
         invariance._first_batch = predict
     s, alpha, certified = brute_force_search(A, W0, eps)
@@ -235,17 +236,19 @@ def test_first_batch_covers_the_predicted_s():
     assert _first_batch(0.95, 1.5) == 64 and _first_batch(0.0, 1e-3) == 64   # no prediction
 
 
-def test_search_crosses_batches_on_a_slow_mode():
-    # A slow real mode (0.98) needs s well beyond the first batch of 64 blocks.
+@pytest.mark.parametrize("route", ["numpy", "compiled"])
+def test_search_crosses_batches_on_a_slow_mode(route):
+    # A slow real mode (0.98) needs s well beyond the first batch of 64 blocks (the compiled
+    # search: beyond its first buffer, which then doubles).
     A = np.array([[0.98, 0.1], [0.0, 0.5]])
     W = Zonotope.from_box([1.0, 0.5])
-    res = mrpi_outer(A, W, 1e-3, outward=False)
+    res = mrpi_outer(A, W, 1e-3, outward=False, route=route)
     s, alpha, certified = brute_force_search(A, W, 1e-3)
     assert res.s == s and res.s > 128
     assert res.alpha == pytest.approx(alpha, rel=1e-12)
     assert res.eps == pytest.approx(certified, rel=1e-12)
     with pytest.raises(ValueError, match=r"no s <= 100 satisfies"):
-        mrpi_outer(A, W, 1e-3, max_s=100)
+        mrpi_outer(A, W, 1e-3, max_s=100, route=route)
 
 
 @FAST

@@ -42,12 +42,15 @@ def test_book_sets_are_rpi_as_computed_and_their_eps_holds(book_systems, i):
 
 
 def test_a_plain_float_set_can_be_refuted_where_the_outward_one_is_proved(book_systems):
-    # Sensor 1's plain set has the float margin -4.9e-17: rounding, refuted exactly.
+    # Sensor 1's plain set by the numpy search (blocks by doubling) has the float margin
+    # -4.9e-17: rounding, refuted exactly. Both routes' outward sets are proved.
     A, B, W_BOOK = book_systems[0]
-    plain = mrpi_outer(A, W_BOOK, 1e-2, B=B, outward=False)
+    plain = mrpi_outer(A, W_BOOK, 1e-2, B=B, outward=False, route="numpy")
     assert -1e-15 < verify_rpi(A, W_BOOK, plain.Omega, B=B) < 0
     assert prove_rpi(A, W_BOOK, plain.Omega, B=B).refuted
-    assert prove_rpi(A, W_BOOK, mrpi_outer(A, W_BOOK, 1e-2, B=B).Omega, B=B).proved
+    for route in ("numpy", "compiled"):
+        res = mrpi_outer(A, W_BOOK, 1e-2, B=B, route=route)
+        assert prove_rpi(A, W_BOOK, res.Omega, B=B).proved
 
 
 @settings(max_examples=12, deadline=None)

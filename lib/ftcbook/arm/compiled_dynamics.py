@@ -12,8 +12,8 @@ positive definite). A loop over states in C is appended to each, so that a batch
 The batch loops take the sines and cosines of a chunk of states at once (:mod:`.vector_trig`;
 four angles per AVX2 call where glibc's vector library is there), then evaluate the states. The
 file is compiled once with the system C compiler (``$CC`` or ``gcc``, ``-O3 -march=native``) into
-a shared object cached under ``build/casadi/`` (or ``$FTCBOOK_CASADI_CACHE``), named by a hash of
-the source and flags, and called from Python by a small CPython extension compiled into it, or
+a shared object cached by :func:`ftcbook.compiler.build` (named by a hash of the source and
+flags), and called from Python by a small CPython extension compiled into it, or
 through :mod:`ctypes` where Python's headers are missing (:mod:`.entry_points`; a
 ``casadi.external`` Function costs several microseconds per call, the extension ~0.3 us for a
 state). Without a C compiler every function falls back to the numpy route, with one warning. The
@@ -23,10 +23,7 @@ numpy route stays the reference (Craig 2005, Sec. 6.5; Featherstone 2008, Sec. 5
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import os
-import shutil
-import subprocess
 import tempfile
 import warnings
 from pathlib import Path
@@ -39,14 +36,8 @@ from ftcbook.arm import newton_euler as ne
 from ftcbook.arm import vector_trig as vt
 from ftcbook.arm.parameters import R_FIXED, ArmParameters
 from ftcbook.book.checks import as_batch, instance, same_batch
+from ftcbook.compiler import CFLAGS, build, compiler
 
-ROOT = Path(__file__).resolve().parents[3]
-CFLAGS = ("-O3", "-march=native", "-shared", "-fPIC", "-fno-semantic-interposition",
-          "-ffp-contract=off")
-"""Flags of the one compilation (part of the cache key). ``-fno-semantic-interposition`` lets
-the compiler inline the generated functions into their batch loops (``-fPIC`` alone forbids it);
-``-ffp-contract=off`` keeps every product and sum rounded as written, so that the results do not
-depend on what was inlined where (the two entry routes' builds agree bit for bit)."""
 FUNCTIONS = {"tau": ("q", "qd", "qdd"), "tau_nog": ("q", "qd", "qdd"), "mass": ("q",),
              "bias": ("q", "qd"), "grav": ("q",), "fd": ("q", "qd", "tau")}
 """Generated functions and their inputs (each a 3-vector per state); ``tau_nog`` omits gravity."""
@@ -213,47 +204,6 @@ def c_source(arm: ArmParameters, python: bool = False) -> str:
         source = ep.PYTHON_HEADER + source + ep.extension_c(
             _PREFIX, {k: len(v) for k, v in FUNCTIONS.items()}, ("mass",))
     return source
-
-
-def compiler() -> str | None:
-    """The C compiler to use: ``$CC`` if set and found, else ``gcc`` or ``cc`` on the path."""
-    cc = os.environ.get("CC")
-    if cc:
-        return shutil.which(cc)
-    return shutil.which("gcc") or shutil.which("cc")
-
-
-def cache_dir() -> Path:
-    """Where compiled objects are kept: ``$FTCBOOK_CASADI_CACHE``, else ``build/casadi`` of the
-    repository (ignored by git)."""
-    return Path(os.environ.get("FTCBOOK_CASADI_CACHE", ROOT / "build" / "casadi"))
-
-
-def build(source: str, cc: str, flags: tuple[str, ...] = CFLAGS, suffix: str = ".c") -> Path:
-    """Compile ``source`` into a shared object named by a hash of source, compiler and flags, once.
-
-    Written to a temporary name and renamed, so concurrent builds cannot load a partial file.
-
-    Raises
-    ------
-    RuntimeError
-        If the compiler fails (its message is included).
-    """
-    key = hashlib.sha256("\0".join([source, Path(cc).name, *flags]).encode()).hexdigest()[:20]
-    out_dir = cache_dir()
-    target = out_dir / f"lib_{key}.so"
-    if target.exists():
-        return target
-    out_dir.mkdir(parents=True, exist_ok=True)
-    src = out_dir / f"src_{key}{suffix}"
-    src.write_text(source)
-    tmp = out_dir / f"lib_{key}.{os.getpid()}.tmp"
-    proc = subprocess.run([cc, *flags, str(src), "-o", str(tmp), "-lm"], capture_output=True,
-                          text=True, check=False)
-    if proc.returncode != 0:
-        raise RuntimeError(f"compiling {src} with {cc} failed:\n{proc.stderr[-2000:]}")
-    os.replace(tmp, target)
-    return target
 
 
 class CompiledDynamics:

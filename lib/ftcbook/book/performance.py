@@ -78,10 +78,14 @@ BENCHMARKS = {
 FORMATS: dict[str, dict[str, str]] = {
     "dynamics": {"ours (ns/state)": ".1f", "peer (ns/state)": ".1f", "ours / peer": ".2f",
                  "floor (ns/state)": ".1f", "ours / floor": ".1f"},
-    "invariant sets": {"ε": ".0e", "ours (ms)": ".2f", "outward (ms)": ".2f",
-                       "baseline (ms)": ".1f", "baseline / ours": ".0f"},
-    "invariant sets by dimension": {"ours (ms)": ".3f", "floor (ms)": ".3f",
-                                    "ours / floor": ".1f", "floor GFLOP/s": ".2f"},
+    "invariant sets": {"ε": ".0e", "ours (ms)": ".3f", "ours, cold (ms)": ".3f",
+                       "numpy route (ms)": ".3f", "outward (ms)": ".3f",
+                       "baseline (ms)": ".1f", "baseline / ours": ".0f",
+                       "baseline / ours, cold": ".0f"},
+    "invariant sets by dimension": {"ours (ms)": ".3f", "numpy route (ms)": ".3f",
+                                    "floor (ms)": ".3f", "ours / floor": ".1f",
+                                    "floor GFLOP/s": ".2f", "flop floor (µs)": ".2f",
+                                    "ours / flop floor": ".0f"},
     "governor": {"median ms": ".1f", "p95 ms": ".1f", "max ms": ".0f", "median / dual's": ".2f"},
     "replanning": {"sweep ms": ".2f", "receding ms": ".2f", "receding, compiled ms": ".2f",
                    "IPOPT ms": ".2f", "IPOPT / compiled": ".1f"},
@@ -190,10 +194,15 @@ def invariant_set_rows(rpi: dict[str, Any]) -> list[dict[str, Any]]:
 
 def invariant_set_scaling_rows(rpi: dict[str, Any]) -> list[dict[str, Any]]:
     """Per state dimension ``n`` (random Schur ``A``, unit box ``W``): ``s``, the set's
-    generators, ms of ours and of the support-function floor, their ratio and the floor's rate."""
+    generators, ms of ours (default and numpy routes) and of the support-function floor, their
+    ratio and the floor's rate, and the floor's flops at the machine's peak rate (µs) with
+    ours over it."""
     return [{"n": c["n"], "s": c["s"], "generators": c["generators"],
-             "ours (ms)": 1e3 * c["seconds_ours"], "floor (ms)": 1e3 * c["seconds_floor"],
-             "ours / floor": c["ratio_ours_over_floor"], "floor GFLOP/s": c["floor_gflops"]}
+             "ours (ms)": 1e3 * c["seconds_ours"], "numpy route (ms)": 1e3 * c["seconds_numpy"],
+             "floor (ms)": 1e3 * c["seconds_floor"],
+             "ours / floor": c["ratio_ours_over_floor"], "floor GFLOP/s": c["floor_gflops"],
+             "flop floor (µs)": 1e6 * c["seconds_flop_floor"],
+             "ours / flop floor": c["ratio_ours_over_flop_floor"]}
             for c in rpi["scaling"]["cases"]]
 
 

@@ -146,13 +146,17 @@ def switch_rows(runs: Mapping[str, SwitchRun]) -> dict[str, dict[str, Any]]:
 
 def bench_rows(bench: Mapping[str, Any]) -> list[dict[str, Any]]:
     """Rows of the ``bench_rpi`` artifact: per sensor and ``eps``, set sizes and the times of our
-    zonotope construction (on plain floats, like the baseline; and outward-rounded), and of the
-    vertex-enumeration baseline (ms)."""
+    zonotope construction (on plain floats, like the baseline, by the default route, warm and
+    cold; by the numpy route; and outward-rounded), and of the vertex-enumeration baseline (ms),
+    with the ratio of the warm times and of the cold ones."""
     return [{"sensor": sensor, "ε": float(eps), "s": r["s"], "generators": r["generators"],
              "vertices": r["vertices_baseline"], "ours (ms)": 1e3 * r["seconds_ours"],
+             "ours, cold (ms)": 1e3 * r["seconds_ours_cold"],
+             "numpy route (ms)": 1e3 * r["seconds_numpy"],
              "outward (ms)": 1e3 * r["seconds_outward"],
              "baseline (ms)": 1e3 * r["seconds_baseline"],
-             "baseline / ours": r["ratio_baseline_over_ours"]}
+             "baseline / ours": r["ratio_baseline_over_ours"],
+             "baseline / ours, cold": r["ratio_baseline_over_ours_cold"]}
             for sensor, entry in bench["sensors"].items()
             for eps, r in entry["results"].items()]
 

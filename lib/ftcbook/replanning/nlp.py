@@ -22,8 +22,8 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftcbook.arm.compiled_dynamics import build, compiler
 from ftcbook.book.checks import instance, integer, positive
+from ftcbook.compiler import build, compiler
 from ftcbook.replanning.discrete_tsm import DiscreteTSM
 from ftcbook.replanning.problem import ReplanningProblem
 from ftcbook.replanning.sweeps import SweepDidNotConverge, SweepResult

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ftcbook.arm.compiled_dynamics import compiler
 from ftcbook.book.checks import choice, instance, integer, positive
+from ftcbook.compiler import compiler
 from ftcbook.replanning.discrete_tsm import DiscreteTSM
 from ftcbook.replanning.nlp import NLPFailed, _unroll
 

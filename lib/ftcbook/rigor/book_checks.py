@@ -75,14 +75,16 @@ class EstimationProof:
         return float(self.eps.witness["eps_exact"] / fmpq(*float(printed).as_integer_ratio()) - 1)
 
 
-def plain_float_sets(design: FDIDesign, eps: float) -> list[tuple[float, Verdict]]:
+def plain_float_sets(design: FDIDesign, eps: float,
+                     route: str = "numpy") -> list[tuple[float, Verdict]]:
     """Each ``S~^i`` again by Algorithm 1 on the floats as they come (``outward=False``, at the
-    design's ``eps``): its float margin (:func:`~ftcbook.sets.invariance.verify_rpi`) and the exact
-    verdict on it as computed, for comparison with the outward-rounded sets of the design."""
+    design's ``eps``, by the search ``route`` of :func:`~ftcbook.sets.invariance.mrpi_outer`): its
+    float margin (:func:`~ftcbook.sets.invariance.verify_rpi`) and the exact verdict on it as
+    computed, for comparison with the outward-rounded sets of the design."""
     out = []
     for i in range(design.n_sensors):
         F, Bd, D = error_system(design, i)
-        plain = mrpi_outer(F, D, eps, B=Bd, outward=False).Omega
+        plain = mrpi_outer(F, D, eps, B=Bd, outward=False, route=route).Omega
         out.append((verify_rpi(F, D, plain, B=Bd), prove_rpi(F, D, plain, B=Bd)))
     return out
 

@@ -52,7 +52,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ftcbook.book.checks import finite_array, instance, integer
-from ftcbook.sets.outward import OutwardBounds, U, gamma
+from ftcbook.sets import compiled_search
+from ftcbook.sets.outward import OutwardBounds, centre_residual
 from ftcbook.sets.zonotope import MAX_FACET_SUBSETS, Zonotope
 
 MAX_S = 100_000
@@ -102,7 +103,12 @@ def spectral_radius(A: ArrayLike) -> float:
     A = finite_array(A, "A")
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
         raise ValueError(f"A must be a square matrix; got shape {A.shape}")
-    return float(np.max(np.abs(np.linalg.eigvals(A))))
+    return _rho(A)
+
+
+def _rho(A: NDArray) -> float:
+    """:func:`spectral_radius` of a validated ``A``."""
+    return float(np.abs(np.linalg.eigvals(A)).max())
 
 
 def _system(A: ArrayLike, W: Zonotope,
@@ -128,7 +134,7 @@ def _system(A: ArrayLike, W: Zonotope,
         if not np.isfinite(B).all():
             raise ValueError("B must be finite; it holds NaN or infinity")
         Wx = Zonotope._trusted(B @ W.center, B @ W.generators)
-    rho = float(np.abs(np.linalg.eigvals(A)).max())
+    rho = _rho(A)
     if not rho < 1:
         raise ValueError(f"A is not Schur stable: spectral radius {rho:.6g} >= 1 (no bounded "
                          f"RPI set exists)")
@@ -195,23 +201,34 @@ def _search(A: NDArray, G: NDArray, test: Callable[[NDArray, int], NDArray], max
                              f"or eps too small")
 
 
-def _rkkm(A: NDArray, G: NDArray, facets: tuple[NDArray, NDArray],
-          stop: Callable[[NDArray, NDArray, NDArray], NDArray], max_s: int, first: int,
-          outward: OutwardBounds | None = None) -> tuple[int, float, float, float, NDArray]:
+def _rkkm(A: NDArray, G: NDArray, facets: tuple[NDArray, NDArray], limit: float,
+          alpha_only: bool, max_s: int, first: int, outward: OutwardBounds | None = None,
+          compiled: bool = True) -> tuple[int, float, float, float, NDArray]:
     """Algorithm 1's search, by support functions of ``A^i W`` alone (``W = G B_inf``).
 
     Returns ``s``, ``alpha``, ``M(s)``, ``e`` and the generators ``[G, ..., A^s G]`` at the
-    first ``s >= 1`` with ``alpha < 1`` and ``stop(alpha, M, e)``. Here ``alpha = alpha_o(s)``, the
+    first ``s >= 1`` with ``alpha < 1`` and ``alpha M + e <= limit (1 - alpha)`` (or ``alpha <=
+    limit`` with ``alpha_only``). Here ``alpha = alpha_o(s)``, the
     smallest ``alpha`` with ``A^s W subset alpha W``, is exact on the facets ``H x <= h`` of
     ``W``: ``alpha_o(s) = max_a h_{A^s W}(a) / h_W(a)`` with ``h_{A^s W}(a) = ||(A^s G)^T a||_1``;
     and ``M(s) = max_j h_{F_s}(+-e_j) = max_j sum_{i<s} ||e_j^T A^i G||_1``, as in RKKM05's
     Algorithm 1. Both come from one product with ``[H / h; I]``; nothing else is formed.
     With ``outward``, ``alpha`` and ``M`` are raised by its rounding bounds and ``e`` is the
     float set's displacement (:meth:`OutwardBounds.adjust`); without, ``e = 0``.
+    ``compiled``: by :func:`ftcbook.sets.compiled_search.search` when a C compiler is found
+    (the same test, one block at a time, without the numpy calls); else by numpy, below.
     """
     H, h = facets
+    Hs = H / h[:, None]
+    if compiled:
+        found = compiled_search.search(A, G, Hs, limit, alpha_only, max_s, first, outward)
+        if found is not None:
+            return found
     n = A.shape[0]
-    D = np.vstack([H / h[:, None], np.eye(n)])
+    D = np.vstack([Hs, np.eye(n)])
+
+    def stop(a: NDArray, M: NDArray, e: NDArray) -> NDArray:
+        return a <= limit if alpha_only else a * M + e <= limit * (1 - a)
     state = {"row": np.zeros((n, 1))}  # |.|-row sums of the blocks tested so far
 
     def test(new: NDArray, first: int) -> NDArray:
@@ -236,7 +253,7 @@ def _rkkm(A: NDArray, G: NDArray, facets: tuple[NDArray, NDArray],
 
 
 def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None,
-               max_s: int = MAX_S, outward: bool = True) -> MRPIOuter:
+               max_s: int = MAX_S, outward: bool = True, route: str = "auto") -> MRPIOuter:
     """RPI outer ``eps``-approximation of the minimal RPI set of ``x+ = A x + B d``, ``d in W``.
 
     Algorithm 1 of Rakovic, Kerrigan, Kouramas & Mayne (2005) on zonotopes (see the module
@@ -257,15 +274,16 @@ def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None
     max_s : int
         Give up (``ValueError``) beyond this many terms; an integer ``>= 1``.
     outward : bool
-        When ``B W`` is a parallelotope (method ``'rkkm2005'``): raise ``alpha`` and the
-        certified ``eps`` by bounds on every rounding of the search
-        (:class:`~ftcbook.sets.outward.OutwardBounds`; on the book's sets ``alpha`` rises by
-        1e-12 to 6e-12 and ``eps`` by a relative 5e-10 to 5e-9), so that the float ``Omega``
-        is RPI and within ``eps`` as computed, not only the exact set it approximates. Its
-        generators are merged only if no two of them are parallel (a merge of nearly parallel
-        generators moves the set; a pass that merges nothing only re-normalises them).
-        ``False``: Algorithm 1 on the floats as they come, the generators merged. Ignored for
-        other ``W`` (see :attr:`MRPIOuter.outward`).
+        When ``B W`` is a parallelotope (method ``'rkkm2005'``): raise ``alpha`` and ``eps`` by
+        bounds on every rounding of the search (:class:`~ftcbook.sets.outward.OutwardBounds`;
+        on the book's sets ``alpha`` by 6e-13 to 4e-12, ``eps`` by a relative 2e-11 to 4e-8),
+        so that the float ``Omega`` itself is RPI and within ``eps``; its generators are then
+        merged only if none is parallel to another (a merge moves the set). ``False``:
+        Algorithm 1 on the floats as they come. Ignored for other ``W``.
+    route : {'auto', 'compiled', 'numpy'}
+        The search for ``s`` and ``alpha``: by :mod:`ftcbook.sets.compiled_search` (one C
+        loop), by numpy (the reference, blocks by doubling), or compiled if a C compiler is
+        found. The same ``s`` on the book's sets; ``alpha`` and ``eps`` differ in last bits.
 
     Returns
     -------
@@ -278,15 +296,18 @@ def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None
     ------
     ValueError
         On ill-shaped inputs, ``eps <= 0``, or an ``A`` with spectral radius ``>= 1``.
+    RuntimeError
+        With ``route='compiled'`` on a machine without a C compiler.
     """
     t0 = time.perf_counter()
+    compiled = _compiled(route)
     eps = float(eps)
     if not (np.isfinite(eps) and eps > 0):
         raise ValueError(f"eps must be a finite number > 0; got {eps}")
     max_s = integer(max_s, "max_s", 1)
     A, Wx, rho = _system(A, W, B)
     n = A.shape[0]
-    offset = np.linalg.solve(np.eye(n) - A, Wx.center)
+    offset = np.linalg.solve(np.eye(n) - A, Wx.center) if Wx.center.any() else np.zeros(n)
     G = Wx.generators
     if G.shape[1] != n or not np.abs(G).sum(axis=0).all():
         G = Wx.reduce_parallel().generators
@@ -298,29 +319,39 @@ def mrpi_outer(A: ArrayLike, W: Zonotope, eps: float, B: ArrayLike | None = None
     if facets is not None:
         bounds = None
         if outward and G.shape[1] == n:     # a parallelotope: the facets are G^{-1}
-            bounds = OutwardBounds(A, G, facets[0], _centre_residual(A, offset, Wx.center))
+            bounds = OutwardBounds(A, G, facets[0], centre_residual(A, offset, Wx.center))
         # F_inf is about r / (1 - rho) wide: the test waits for alpha ~ rho^s below eps over that
-        s, alpha, M, e, F = _rkkm(A, G, facets, lambda a, M, e: a * M + e <= eps * (1 - a),
-                                  max_s, _first_batch(rho, eps * (1 - rho) / r), bounds)
+        s, alpha, M, e, F = _rkkm(A, G, facets, eps, False, max_s,
+                                  _first_batch(rho, eps * (1 - rho) / r), bounds, compiled)
         Fs = Zonotope._trusted(offset, F[:, :s * G.shape[1]] / (1 - alpha))
-        merged = Fs.reduce_parallel()
+        merged = (compiled and compiled_search.reduce_parallel(Fs)) or Fs.reduce_parallel()
         # outward: only a merge-free pass (it re-normalises and sorts, within the bounds' 3n u)
         if bounds is None or merged.n_generators == Fs.n_generators:
             Fs = merged
         return MRPIOuter(Fs, s, alpha, (alpha * M + e) / (1 - alpha),
                          time.perf_counter() - t0, "rkkm2005", bounds is not None)
-    return _tail_outer(A, G, r, rho, offset, eps, max_s, t0)
+    return _tail_outer(A, G, r, rho, offset, eps, max_s, t0, compiled)
+
+
+def _compiled(route: str) -> bool:
+    """Whether :func:`mrpi_outer`'s ``route`` asks for the compiled search (``'auto'``: if a C
+    compiler is found, else numpy after one warning)."""
+    if route not in ("auto", "compiled", "numpy"):
+        raise ValueError(f"route must be 'auto', 'compiled' or 'numpy'; got {route!r}")
+    if route == "compiled" and compiled_search.kernel() is None:
+        raise RuntimeError("route='compiled' needs a C compiler ($CC, gcc or cc); none is found")
+    return route != "numpy"
 
 
 def _tail_outer(A: NDArray, G: NDArray, r: float, rho: float, offset: NDArray, eps: float,
-                max_s: int, t0: float) -> MRPIOuter:
+                max_s: int, t0: float, compiled: bool) -> MRPIOuter:
     """The method ``'rkkm2005+tail'`` of :func:`mrpi_outer`, for a ``W = G B_inf`` that is not
     full-dimensional: ``Omega = F_s (+) A^s X`` with ``X`` RPI for the enlarged ``W (+) r
     B_inf`` (module docstring), ``s`` the smallest with ``A^s X subset B_inf(eps)``."""
     n = A.shape[0]
     GW = np.hstack([G, r * np.eye(n)])
-    sx, ax, _, _, FX = _rkkm(A, GW, Zonotope(np.zeros(n), GW).halfspaces(),
-                             lambda a, M, e: a <= AUX_ALPHA, max_s, _first_batch(rho, AUX_ALPHA))
+    sx, ax, _, _, FX = _rkkm(A, GW, Zonotope(np.zeros(n), GW).halfspaces(), AUX_ALPHA, True,
+                             max_s, _first_batch(rho, AUX_ALPHA), compiled=compiled)
     GX = FX[:, :sx * GW.shape[1]] / (1 - ax)
     tails: dict[int, float] = {}
 
@@ -335,17 +366,6 @@ def _tail_outer(A: NDArray, G: NDArray, r: float, rho: float, offset: NDArray, e
     gens = [(Pw[:, :s] @ G).reshape(n, -1), Pw[:, s] @ GX]
     Omega = Zonotope(offset, np.hstack(gens)).reduce_parallel()
     return MRPIOuter(Omega, s, ax, tails[s], time.perf_counter() - t0, "rkkm2005+tail")
-
-
-def _centre_residual(A: NDArray, offset: NDArray, c: NDArray) -> NDArray | None:
-    """A bound of ``|(I - A) offset - c|`` (the float centre's residual, its own evaluation's
-    rounding included), or ``None`` for a centred disturbance (then ``offset`` is exactly 0)."""
-    if not c.any():
-        return None
-    IA = np.eye(A.shape[0]) - A
-    return (np.abs(IA @ offset - c) * (1 + 2 * U)
-            + 2 * gamma(A.shape[0] + 2) * (np.abs(IA) @ np.abs(offset) + np.abs(c)))
-
 
 
 def verify_rpi(A: ArrayLike, W: Zonotope, Omega: Zonotope, B: ArrayLike | None = None,
@@ -438,7 +458,7 @@ def homothetic_rpi(A: ArrayLike, W: Zonotope, P: Zonotope,
         raise ValueError(f"P is not contractive for A: {int(bad.sum())} facets have "
                          f"h_AP(a) >= h_P(a); no homothetic copy of P is RPI")
     gamma = float(np.max(np.where(need > 0, need / np.where(slack > 0, slack, 1.0), 0.0)))
-    offset = np.linalg.solve(np.eye(n) - A, Wx.center)
+    offset = np.linalg.solve(np.eye(n) - A, Wx.center) if Wx.center.any() else np.zeros(n)
     return gamma, Zonotope(offset, gamma * P.generators)
 
 

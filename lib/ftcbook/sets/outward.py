@@ -123,3 +123,13 @@ class OutwardBounds:
         self.sums = cum[:, -1].copy()
         self.prev = flat[:, -m:]
         return raised, M_up, shift * (1 + 4 * U)
+
+
+def centre_residual(A: NDArray, offset: NDArray, c: NDArray) -> NDArray | None:
+    """A bound of ``|(I - A) offset - c|`` (the float centre's residual, its own evaluation's
+    rounding included), or ``None`` for a centred disturbance (then ``offset`` is exactly 0)."""
+    if not c.any():
+        return None
+    IA = np.eye(A.shape[0]) - A
+    return (np.abs(IA @ offset - c) * (1 + 2 * U)
+            + 2 * gamma(A.shape[0] + 2) * (np.abs(IA) @ np.abs(offset) + np.abs(c)))
