@@ -43,7 +43,6 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
-import gc  # noqa: E402
 import itertools  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -168,29 +167,15 @@ def baseline_vertices(A: np.ndarray, Wv: np.ndarray, s: int, alpha: float) -> np
 def warm_and_cold_times(fns: dict, repeats: int, progress: tqdm) -> tuple[dict, dict]:
     """Best wall-clock time of each function, warm and cold, over ``repeats`` rounds in turn.
 
-    In each round every function runs twice back to back, after the others' turns: the first
-    run's time is the *cold* one (its caches taken over by the function before it, here the
-    baseline's tens of milliseconds of hull computations) and the second the *warm* one, as
-    in a loop of calls (``timeit``). Both are kept; the ratios use the warm times of every
-    method alike. Garbage collector off, as in :func:`best_times`.
+    In each round (:func:`best_times`) every function runs twice back to back, after the others'
+    turns: the first run's time is the *cold* one (its caches taken over by the function before
+    it, for ours the baseline's tens of milliseconds of hull computations) and the second the
+    *warm* one, as in a loop of calls (``timeit``). The ratios use the warm times of every
+    method alike; the cold ones are kept beside them.
     """
-    for fn in fns.values():
-        fn()
-    warm, cold = dict.fromkeys(fns, np.inf), dict.fromkeys(fns, np.inf)
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        for _ in range(repeats):
-            for key, fn in fns.items():
-                for best in (cold, warm):
-                    t0 = time.perf_counter()
-                    fn()
-                    best[key] = min(best[key], time.perf_counter() - t0)
-            progress.update()
-    finally:
-        if enabled:
-            gc.enable()
-    return warm, cold
+    pairs = {f"{key}{tag}": fn for key, fn in fns.items() for tag in (" cold", "")}
+    best = best_times(pairs, repeats, progress)
+    return {k: best[k] for k in fns}, {k: best[f"{k} cold"] for k in fns}
 
 
 def bench_case(A: np.ndarray, W: Zonotope, B: np.ndarray, eps: float, repeats: int,
