@@ -190,13 +190,14 @@ show_table(targets, ["target", "wanted", "measured", "met"], fmt=".2f")
 assert not kills or abs(sum(share.values()) - 1) < 1e-12, "every kill has one kind"
 
 # %% [markdown]
-# The figure gathers the modules by subpackage: the share of their mutants killed (raw and over
+# The figure gathers the modules by subpackage (a module at the top of the package, such as
+# `compiler.py`, stands alone): the share of their mutants killed (raw and over
 # the non-equivalent), and how the kills came about. A tall exception bar beside a short
 # assertion bar is a folder whose tests mostly notice crashes, not wrong numbers.
 
 # %%
-subs = sorted({m.split("/")[0] for m in rows})
-agg = {s: {k: sum(r[k] for m, r in rows.items() if m.startswith(s + "/")) for k in COUNTS}
+subs = sorted({m.split("/")[0] for m in rows})      # a subpackage, or a top-level module
+agg = {s: {k: sum(r[k] for m, r in rows.items() if m.split("/")[0] == s) for k in COUNTS}
        for s in subs}
 x, bottom = np.arange(len(subs)), np.zeros(len(subs))
 fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.6))
@@ -210,7 +211,8 @@ for kind in ("assertion", "exception", "timeout"):
     bottom += [agg[s][kind] for s in subs]
 a2.set(ylabel="kills", title="Kills by kind")
 for ax in (a1, a2):
-    ax.set_xticks(x, [f"{s}/" for s in subs], rotation=45, ha="right")
+    ax.set_xticks(x, [s if s.endswith(".py") else f"{s}/" for s in subs], rotation=45,
+                  ha="right")
     ax.legend(fontsize=8)
 fig.tight_layout()
 plt.show()

@@ -1,6 +1,7 @@
 """The compile-once cache of :mod:`ftcbook.compiler`."""
 
 import ctypes
+from pathlib import Path
 
 import pytest
 
@@ -24,3 +25,8 @@ def test_the_compiler_follows_cc(monkeypatch):
     assert compiler_mod.compiler() is None
     monkeypatch.delenv("CC")
     assert compiler_mod.compiler() is not None
+
+
+def test_objects_are_kept_under_build_c_of_the_repository_by_default(monkeypatch):
+    monkeypatch.delenv("FTCBOOK_C_CACHE", raising=False)
+    assert compiler_mod.cache_dir() == Path(__file__).resolve().parents[1] / "build" / "c"

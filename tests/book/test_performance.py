@@ -66,6 +66,7 @@ def test_dynamics_and_invariant_set_rows():
     assert (call["batch"], call["ours (ns/state)"], call["ours / peer"]) == \
         (1, pytest.approx(3000.0), pytest.approx(3.0))
     assert raw["ours / floor"] == pytest.approx(60.0) and raw["peer"] == "compiled Pinocchio"
+    assert raw["floor (ns/state)"] == pytest.approx(10.0, rel=1e-12)     # 1e-8 s, in ns
     assert mass["ours / peer"] == pytest.approx(0.5) and fd["ours / peer"] == pytest.approx(0.5)
     assert set(perf.FORMATS["dynamics"]) <= set(rows[0])
     rpi = {"sensors": {"1": {"results": {"1e-02": {

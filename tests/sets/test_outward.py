@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from ftcbook.rigor.invariance import prove_mrpi_eps, prove_rpi
 from ftcbook.sets.invariance import mrpi_outer, spectral_radius, verify_rpi
-from ftcbook.sets.outward import OutwardBounds, gamma
+from ftcbook.sets.outward import OutwardBounds, centre_residual, gamma
 from ftcbook.sets.zonotope import Zonotope
 
 
@@ -96,3 +96,30 @@ def test_gamma_bounds_k_roundings_as_higham_lemma_3_1():
         g = Fraction(gamma(k))
         assert g >= (1 + u) ** k - 1 and g >= 1 - (1 - u) ** k
         assert abs(g - k * u / (1 - k * u)) <= 4 * u * g
+
+
+def test_blocks_far_from_the_products_give_no_certificate():
+    # Blocks that are not A B_{j-1} leave eps_P unbounded once den = 1 - mu (j + 1) sum ||R_k||
+    # falls to 1/2: alpha' and e are infinite and no stopping test can pass. B_1 = 3/4 G, though
+    # A G = G / 2, gives ||R_1|| = 1/2 (two columns of 1/4) and den just below 0.
+    A, G = np.eye(2) * 0.5, np.eye(2)
+    b = OutwardBounds(A, G, np.linalg.inv(G))
+    new = np.stack([G, 0.75 * G, 0.375 * G], axis=1)
+    alpha, M, e = b.adjust(new, 0, np.array([1.0, 0.75, 0.375]), np.array([0.0, 1.0, 1.75]))
+    assert np.isinf(alpha[1:]).all() and np.isinf(e[1:]).all()
+    exact = OutwardBounds(A, G, np.linalg.inv(G))
+    alpha, M, e = exact.adjust(np.stack([G, G / 2, G / 4], axis=1), 0,
+                               np.array([1.0, 0.5, 0.25]), np.array([0.0, 1.0, 1.5]))
+    assert np.isfinite(alpha).all() and alpha[2] == pytest.approx(0.25, rel=1e-14)
+
+
+def test_the_centre_residual_bounds_the_exact_one_and_is_none_only_for_a_centred_w():
+    A = np.array([[0.9, 0.2], [-0.1, 0.7]])
+    c = np.array([0.3, -1.1])
+    offset = np.linalg.solve(np.eye(2) - A, c)
+    res = centre_residual(A, offset, c)
+    exact = [abs(sum((Fraction(int(i == j)) - Fraction(A[i, j])) * Fraction(offset[j])
+                     for j in range(2)) - Fraction(c[i])) for i in range(2)]
+    assert res is not None and all(Fraction(r) >= x for r, x in zip(res, exact, strict=True))
+    assert (res > 0).all() and res.max() < 1e-14
+    assert centre_residual(A, np.zeros(2), np.zeros(2)) is None
