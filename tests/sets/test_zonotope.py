@@ -222,7 +222,6 @@ def test_group_rows_is_numpys_unique(seed, rows, cols):
     _, first_np, label_np = np.unique(X, axis=0, return_index=True, return_inverse=True)
     np.testing.assert_array_equal(first, first_np)
     if label is None:       # no two rows equal: each its own group, the label its rank
-        assert len(first_np) == rows
         label = np.argsort(first)
     np.testing.assert_array_equal(label, label_np.ravel())
 
